@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.25)
+project(omegad VERSION 0.1.0 DESCRIPTION "Angular velocity from two MPU-9150 accelerometers" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(OMEGA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(OMEGA_BUILD_TESTS "Build the test suite" ON)
+option(OMEGA_BUILD_BENCH "Build the benchmarks" ON)
+
+include(cmake/Dependencies.cmake)
+include(cmake/Warnings.cmake)
+
+if(OMEGA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(src)
+add_subdirectory(drivers)
+add_subdirectory(services)
+
+if(OMEGA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(OMEGA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

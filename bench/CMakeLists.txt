@@ -1,0 +1,1 @@
+# Bench programs: accuracy, bus budget, performance. Not unit tests.

@@ -1,0 +1,39 @@
+// A Trigger hands out ticks: the instants at which both chips are sampled.
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+
+#include "omega/types.hpp"
+
+namespace omega {
+
+struct Tick {
+  std::uint64_t index = 0;   ///< counts every tick the trigger produced, missed ones included
+  MonoNs t_ns = 0;           ///< CLOCK_MONOTONIC time of the strobe or edge
+  std::uint64_t missed = 0;  ///< ticks lost since the previous one returned by wait()
+};
+
+enum class TriggerMode : std::uint8_t {
+  kGpioOut,  ///< we drive an output line wired to both FSYNC pins
+  kGpioIn,   ///< edges on an input line (external timer, PWM loop-back, a chip's INT)
+  kTimer,    ///< no wiring at all: pairs are not hardware-synchronous
+};
+
+std::string_view to_string(TriggerMode mode) noexcept;
+
+enum class WaitResult : std::uint8_t { kTick, kTimeout, kStopped, kError };
+
+class Trigger {
+ public:
+  virtual ~Trigger() = default;
+  /// Blocks until the next tick, at most timeout_ns; kStopped once stop() was called.
+  virtual WaitResult wait(Tick& tick, MonoNs timeout_ns) noexcept = 0;
+  /// Thread-safe; wakes a blocked wait().
+  virtual void stop() noexcept = 0;
+  /// True when the tick also strobed both chips' FSYNC pins (gpio-out, or gpio-in wired to FSYNC).
+  [[nodiscard]] virtual bool hardware_synchronous() const noexcept = 0;
+  [[nodiscard]] virtual TriggerMode mode() const noexcept = 0;
+};
+
+}  // namespace omega

@@ -1,0 +1,1 @@
+# The daemon omegad and the client omegactl.

@@ -1,0 +1,1 @@
+target_sources(omega_core PRIVATE units.cpp)

@@ -1,0 +1,19 @@
+# omega_add_gtest(NAME SOURCES a.cpp b.cpp [LIBS lib...])
+# Builds one GoogleTest binary and registers each of its tests with CTest.
+function(omega_add_gtest name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} omega_warnings GTest::gtest GTest::gmock GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE OMEGA_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
+                                             OMEGA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+add_subdirectory(units)
+add_subdirectory(calibration)
+add_subdirectory(filter)
+add_subdirectory(estimators)
+add_subdirectory(sim)
+add_subdirectory(pipeline)
+add_subdirectory(drivers)
+add_subdirectory(services)

@@ -1,0 +1,1 @@
+# Tests of this module: omega_add_gtest(...)
