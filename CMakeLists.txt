@@ -32,3 +32,5 @@ endif()
 if(OMEGA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+include(cmake/Packaging.cmake)
