@@ -1,0 +1,280 @@
+// Driver for one InvenSense MPU-9150 (and its AK8975 magnetometer) on an I2cBus.
+//
+// Life cycle: construct, bring_up() once (blocking, bounded: about 200 ms on
+// success), then per cycle read() and service(). service() re-checks one
+// configuration register per call, and when a check fails (the chip was reset
+// by a brown-out) or transfers keep failing, it walks the chip back through
+// reset and configuration in bounded steps: it never blocks for the 100 ms
+// reset wait, which is a state with a deadline. put_to_sleep() at shutdown.
+//
+// The magnetometer is read through the MPU-9150's own I2C master: I2C bypass
+// is never enabled, so two chips on one bus never expose two AK8975s at 0x0C.
+// Single thread: read(), service() and put_to_sleep() from one thread.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "acquisition/sensor.hpp"
+#include "clock/clock.hpp"
+#include "i2c/i2c_bus.hpp"
+#include "mpu9150/mpu9150_registers.hpp"
+#include "omega/types.hpp"
+#include "omega/units.hpp"
+
+namespace omega {
+
+/// PWR_MGMT_1 CLKSEL (RM 4.28); the enumerator is the register code.
+enum class ClockSource : std::uint8_t {
+  kInternal8MHz = 0,
+  kPllGyroX = 1,  ///< recommended, the default
+  kPllGyroY = 2,
+  kPllGyroZ = 3,
+  kPllExternal32kHz = 4,  ///< 32.768 kHz on CLKIN: share one crystal and both chips' rates agree
+  kPllExternal19MHz = 5,  ///< 19.2 MHz on CLKIN
+};
+
+/// CONFIG EXT_SYNC_SET (RM 4.3): which register's bit 0 carries the FSYNC latch.
+enum class FsyncChannel : std::uint8_t {
+  kDisabled = 0,
+  kTempOutL = 1,  ///< the default: costs 1/340 degC of temperature resolution, nothing useful
+  kGyroXoutL = 2,
+  kGyroYoutL = 3,
+  kGyroZoutL = 4,
+  kAccelXoutL = 5,
+  kAccelYoutL = 6,
+  kAccelZoutL = 7,
+};
+
+std::string_view to_string(ClockSource source) noexcept;
+std::string_view to_string(FsyncChannel channel) noexcept;
+/// "internal", "pll-gyro-x", "pll-gyro-y", "pll-gyro-z", "external-32k", "external-19m2".
+std::optional<ClockSource> parse_clock_source(std::string_view text) noexcept;
+/// "off", "temp", "gyro-x", "gyro-y", "gyro-z", "accel-x", "accel-y", "accel-z".
+std::optional<FsyncChannel> parse_fsync_channel(std::string_view text) noexcept;
+
+struct Mpu9150Config {
+  std::uint8_t address = mpu9150::kAddressAd0Low;
+  ClockSource clock_source = ClockSource::kPllGyroX;
+  /// Sample rate = gyro output rate / (1 + div): 1 kHz with the DLPF on, 8 kHz off.
+  std::uint8_t sample_rate_div = 1;
+  std::uint8_t dlpf_cfg = 2;  ///< 0-6 (RM 4.3); 2 = 94 Hz accel bandwidth, 3.0 ms delay
+  AccelRange accel_range = AccelRange::k4g;
+  GyroRange gyro_range = GyroRange::k500dps;
+  FsyncChannel fsync_channel = FsyncChannel::kTempOutL;
+  bool magnetometer = false;
+  /// Upper bound on the magnetometer rate; the chip's I2C master reaches the
+  /// AK8975 every (1 + I2C_MST_DLY) samples, chosen so that the interval is
+  /// at least this rate's period and longer than the 9 ms measurement.
+  double magnetometer_max_rate_hz = 50.0;
+  /// false: the sample read stops after TEMP_OUT (8 bytes) and gyro counts are 0.
+  /// Ignored when the magnetometer is on (its data follows the gyro registers).
+  bool read_gyro = true;
+  /// true: the sample read starts one register earlier, at INT_STATUS, so a
+  /// read that found no new sample (DATA_RDY_INT clear) is counted exactly.
+  /// false (default): the 14-byte read from ACCEL_XOUT_H; a read whose bytes
+  /// repeat the previous read bit for bit is counted as a data-ready miss
+  /// (sensor noise makes that practically impossible for two real samples).
+  bool data_ready_check = false;
+  bool int_active_low = false;  ///< INT_PIN_CFG INT_LEVEL
+  bool int_open_drain = false;  ///< INT_PIN_CFG INT_OPEN
+  bool int_latched = false;     ///< INT_PIN_CFG LATCH_INT_EN (false: 50 us pulse)
+  /// Consecutive failed transfers after which the chip is reset and reconfigured.
+  std::uint32_t failed_transfers_before_reset = 8;
+  /// Whole bring-up sequences tried before bring_up() gives up.
+  std::uint32_t bring_up_attempts = 3;
+};
+
+/// Why a configuration cannot work (empty when it can). Names the field and the fix.
+std::string validate(const Mpu9150Config& config);
+/// The chip's sample rate for a configuration, in Hz (nominal, no clock error).
+double sample_rate_hz(const Mpu9150Config& config) noexcept;
+
+enum class Mpu9150Error : std::uint8_t {
+  kNone,
+  kInvalidConfig,
+  kNoDevice,           ///< the address was not acknowledged
+  kBusError,           ///< timeouts or bus errors
+  kWrongChip,          ///< WHO_AM_I is not 0x68
+  kResetTimeout,       ///< the chip did not answer again after DEVICE_RESET
+  kVerifyFailed,       ///< a configuration register did not read back as written
+  kNoMagnetometer,     ///< nothing answered at 0x0C on the auxiliary bus
+  kWrongMagnetometer,  ///< WIA is not 0x48
+};
+std::string_view to_string(Mpu9150Error error) noexcept;
+
+struct BringUpResult {
+  Mpu9150Error error = Mpu9150Error::kNone;
+  std::string message;  ///< names bus, address, what was read and the fix
+  std::uint8_t who_am_i = 0;
+  [[nodiscard]] bool ok() const noexcept { return error == Mpu9150Error::kNone; }
+  explicit operator bool() const noexcept { return ok(); }
+};
+
+struct Mpu9150Counters {
+  std::uint64_t reads = 0;              ///< successful sample reads
+  std::uint64_t bad_transfers = 0;      ///< failed bus transfers of any kind
+  std::uint64_t register_checks = 0;    ///< health checks performed
+  std::uint64_t bad_registers = 0;      ///< health checks that found a wrong value
+  std::uint64_t resets = 0;             ///< DEVICE_RESETs issued, bring-up included
+  std::uint64_t recoveries = 0;         ///< reconfigurations completed after a fault
+  std::uint64_t data_ready_misses = 0;  ///< reads that found no new sample
+  std::uint64_t mag_samples = 0;        ///< new magnetometer measurements seen
+  std::uint64_t mag_invalid = 0;        ///< measurements flagged HOFL/DERR
+};
+
+/// Magnetometer reading, in the AK8975's own axes (PS 11.1 shows them
+/// relative to the accelerometer's), after the fuse-ROM sensitivity adjustment.
+struct MagSample {
+  std::array<std::int16_t, 3> raw{};
+  Vec3 field_ut = Vec3::Zero();
+  bool fresh = false;  ///< a measurement not reported by the previous read()
+  bool valid = false;  ///< not overflowed (HOFL) nor read out of time (DERR)
+};
+
+enum class Mpu9150State : std::uint8_t {
+  kOff,           ///< not brought up
+  kReset,         ///< DEVICE_RESET to be written
+  kResetWait,     ///< waiting for the reset deadline
+  kIdentify,      ///< WHO_AM_I
+  kConfigure,     ///< configuration writes, one per step
+  kMagnetometer,  ///< AK8975 identification through I2C slave 4 (bring-up only)
+  kVerify,        ///< read back, one register per step
+  kStartup,       ///< waiting for the gyro start-up time
+  kRunning,
+  kBackoff,  ///< a recovery failed; waiting before the next attempt
+  kFailed,   ///< bring_up() gave up
+  kAsleep,   ///< put_to_sleep()
+};
+std::string_view to_string(Mpu9150State state) noexcept;
+
+/// A configuration register and the bits the health check requires.
+struct RegisterCheck {
+  std::uint8_t reg = 0;
+  std::uint8_t set_bits = 0;
+  std::uint8_t clear_bits = 0;
+  [[nodiscard]] constexpr bool matches(std::uint8_t value) const noexcept {
+    return (value & set_bits) == set_bits && (value & clear_bits) == 0;
+  }
+};
+
+struct RegisterWrite {
+  std::uint8_t reg = 0;
+  std::uint8_t value = 0;
+  friend bool operator==(const RegisterWrite&, const RegisterWrite&) = default;
+};
+
+/// Everything bring-up writes and the health check verifies, derived from a
+/// configuration. Pure: tests compare it with the register map.
+struct Mpu9150Plan {
+  static constexpr std::size_t kMaxWrites = 24;
+  std::array<RegisterWrite, kMaxWrites> writes{};  ///< in order, after reset and WHO_AM_I
+  std::size_t write_count = 0;
+  /// Index in `writes` after which the AK8975 is identified through slave 4
+  /// (the I2C master is on; the slaves 0/1 that read it each cycle are not yet).
+  std::size_t magnetometer_identify_at = 0;
+  std::array<RegisterCheck, kMaxWrites> checks{};
+  std::size_t check_count = 0;
+  std::uint8_t block_first = mpu9150::kRegAccelXoutH;  ///< sample read start
+  std::size_t block_length = mpu9150::kSampleBlockBytes;
+  std::size_t accel_offset = 0;  ///< of ACCEL_XOUT_H within the block
+  std::uint8_t mst_dly = 0;      ///< I2C_MST_DLY for the magnetometer slaves
+  double magnetometer_rate_hz = 0.0;
+
+  [[nodiscard]] std::span<const RegisterWrite> write_list() const noexcept {
+    return {writes.data(), write_count};
+  }
+  [[nodiscard]] std::span<const RegisterCheck> check_list() const noexcept {
+    return {checks.data(), check_count};
+  }
+};
+Mpu9150Plan plan_configuration(const Mpu9150Config& config) noexcept;
+
+/// Human name of a register for messages ("PWR_MGMT_1"), or "" if unknown.
+std::string_view mpu9150_register_name(std::uint8_t reg) noexcept;
+
+class Mpu9150 final : public Sensor {
+ public:
+  Mpu9150(I2cBus& bus, Clock& clock, Mpu9150Config config);
+
+  /// Resets, identifies and configures the chip, waiting on the clock where
+  /// the chip needs time; bounded by config.bring_up_attempts.
+  BringUpResult bring_up();
+
+  SensorReadStatus read(SensorRead& out) noexcept override;
+  void service() noexcept override;
+  [[nodiscard]] bool healthy() const noexcept override { return state_ == Mpu9150State::kRunning; }
+
+  /// Disables the magnetometer slaves and the I2C master, then sets SLEEP.
+  void put_to_sleep() noexcept;
+
+  [[nodiscard]] const Mpu9150Counters& counters() const noexcept { return counters_; }
+  [[nodiscard]] Mpu9150State state() const noexcept { return state_; }
+  [[nodiscard]] const Mpu9150Config& config() const noexcept { return config_; }
+  [[nodiscard]] const Mpu9150Plan& plan() const noexcept { return plan_; }
+  /// The latest magnetometer reading, updated by read() when the magnetometer is on.
+  [[nodiscard]] const MagSample& magnetometer() const noexcept { return mag_; }
+  /// Fuse-ROM ASAX/ASAY/ASAZ read at bring-up.
+  [[nodiscard]] const std::array<std::uint8_t, 3>& magnetometer_asa() const noexcept {
+    return asa_;
+  }
+  /// The last problem seen (bring-up, health check or recovery), "" if none.
+  [[nodiscard]] std::string_view last_error() const noexcept { return last_error_.data(); }
+
+ private:
+  enum class StepResult : std::uint8_t { kProgress, kWait, kFailed };
+
+  StepResult step() noexcept;
+  StepResult step_reset() noexcept;
+  StepResult step_identify() noexcept;
+  StepResult step_configure() noexcept;
+  StepResult step_verify() noexcept;
+  void begin_recovery() noexcept;
+  void recovery_step_failed() noexcept;
+  void enter(Mpu9150State state, MonoNs deadline = 0) noexcept;
+  void check_one_register() noexcept;
+  void note_transfer(I2cStatus status) noexcept;
+  void parse_block(std::span<const std::uint8_t> block, SensorRead& out) noexcept;
+  void parse_magnetometer(std::span<const std::uint8_t> data) noexcept;
+
+  BringUpResult identify_magnetometer();
+  BringUpResult slave4_transfer(bool read, std::uint8_t reg, std::uint8_t out_value,
+                                std::uint8_t& in_value);
+  BringUpResult fail_bring_up(Mpu9150Error error, std::string message);
+  std::string describe_transfer_failure(I2cStatus status, std::string_view what) const;
+  template <typename... Args>
+  void set_last_error(const char* format, Args... args) noexcept;
+
+  I2cBus& bus_;
+  Clock& clock_;
+  Mpu9150Config config_;
+  Mpu9150Plan plan_;
+  Mpu9150State state_ = Mpu9150State::kOff;
+  MonoNs deadline_ = 0;
+  bool bringing_up_ = false;         ///< inside bring_up(): the magnetometer stage is allowed
+  bool magnetometer_known_ = false;  ///< WIA and ASA read once; recovery reuses them
+  bool recovering_ = false;          ///< next good read reports kRecovered
+  bool report_recovered_ = false;
+  std::size_t step_index_ = 0;
+  std::uint32_t step_failures_ = 0;
+  std::uint32_t consecutive_failures_ = 0;
+  MonoNs backoff_ns_ = 0;
+  std::size_t next_check_ = 0;
+  I2cStatus last_status_ = I2cStatus::kOk;
+  std::uint8_t last_who_am_i_ = 0;
+  std::array<std::uint8_t, kI2cMaxBlock> block_{};
+  std::array<std::uint8_t, kI2cMaxBlock> previous_block_{};
+  bool have_previous_block_ = false;
+  std::array<std::uint8_t, 8> previous_mag_{};
+  MagSample mag_;
+  std::array<std::uint8_t, 3> asa_{128, 128, 128};
+  std::array<double, 3> asa_scale_{1.0, 1.0, 1.0};
+  Mpu9150Counters counters_;
+  std::array<char, 192> last_error_{};
+};
+
+}  // namespace omega
