@@ -3,7 +3,7 @@
 add_library(omega_drivers STATIC)
 target_include_directories(omega_drivers PUBLIC ${PROJECT_SOURCE_DIR}/drivers)
 target_link_libraries(omega_drivers
-  PUBLIC omega_core Threads::Threads
+  PUBLIC omega_units Threads::Threads
   PRIVATE omega_warnings omega::i2c PkgConfig::GPIODCXX)
 
 add_subdirectory(clock)

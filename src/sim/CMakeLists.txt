@@ -1,6 +1,6 @@
 # The rigid-body simulator: motion profiles, the two-sensor rig, the MPU-9150
 # error model, the signal source a fake chip samples, and the pair generator.
-target_sources(omega_core PRIVATE
+target_sources(omega_sim PRIVATE
   noise.cpp
   motion.cpp
   pendulum.cpp

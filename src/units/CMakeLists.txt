@@ -1,1 +1,1 @@
-target_sources(omega_core PRIVATE units.cpp)
+target_sources(omega_units PRIVATE units.cpp)
