@@ -1,1 +1,2 @@
-# Sources of this module are added to omega_core with target_sources().
+# Sources of this module are added to omega_filter with target_sources().
+target_sources(omega_filter PRIVATE bessel_design.cpp bessel_filter.cpp)
