@@ -37,6 +37,10 @@ I2cStatus i2c_status_from_errno(int error_number) noexcept;
 /// absent from an I2C_FUNCS mask ("" when none is).
 std::string describe_missing_i2c_functions(unsigned long functions);
 
+/// The message for open(2) of `path` failing with `error_number`: names the
+/// node and the likely fix (enable the bus, load i2c-dev, join group i2c).
+std::string describe_i2c_open_failure(const std::string& path, int error_number);
+
 class LinuxI2cBus final : public I2cBus {
  public:
   /// Opens the node and checks I2C_FUNCS; throws I2cOpenError on failure.

@@ -2,6 +2,16 @@
 // DRDY/ST2 semantics and the fuse ROM. It sits on the FakeMpu9150's auxiliary
 // bus and is reached either by that chip's I2C master or, with I2C bypass on,
 // from the main bus (it is a FakeI2cDevice for that case).
+//
+// Single measurement (AK 6.3, 8.3.3-8.3.6): writing CNTL = 1 starts a
+// measurement that ends measurement_ns later with DRDY set in ST1, the data
+// registers updated and CNTL back to power-down. Reading any data register or
+// ST2 clears DRDY; reading data while a measurement runs sets DERR in ST2,
+// which clears when ST2 is read. A field beyond the 13-bit range sets HOFL
+// (cleared when the next measurement starts) and the data saturate.
+// Mode writes during a measurement are ignored. ASA reads are only correct in
+// fuse-ROM mode (AK 8.1); other modes read 0x00 there.
+// Not thread-safe: its owner (FakeMpu9150) serialises access.
 #pragma once
 
 #include <array>
@@ -35,6 +45,8 @@ class FakeAk8975 final : public FakeI2cDevice {
   /// whose transactions happen at its own sample instants.
   bool write_at(MonoNs t, std::uint8_t reg, std::uint8_t value) noexcept;
   std::uint8_t read_at(MonoNs t, std::uint8_t reg) noexcept;
+  /// A burst read with the AK8975's auto-increment (wrapping 0x0C->0x00, 0x12->0x10).
+  void read_block_at(MonoNs t, std::uint8_t first, std::span<std::uint8_t> out) noexcept;
 
   void set_field(const Vec3& field_ut) noexcept { options_.field_ut = field_ut; }
   [[nodiscard]] std::uint64_t measurements() const noexcept { return measurements_; }
@@ -45,13 +57,13 @@ class FakeAk8975 final : public FakeI2cDevice {
  private:
   void advance(MonoNs t) noexcept;
   void complete_measurement() noexcept;
+  std::uint8_t read_one(std::uint8_t reg) noexcept;
 
   Clock& clock_;
   FakeAk8975Options options_;
   std::array<std::uint8_t, ak8975::kRegisterCount> regs_{};
   bool measuring_ = false;
   MonoNs measurement_done_ns_ = 0;
-  bool data_being_read_ = false;  ///< between reading data and reading ST2
   std::uint64_t measurements_ = 0;
 };
 

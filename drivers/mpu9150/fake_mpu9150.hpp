@@ -90,23 +90,26 @@ class FakeMpu9150 final : public FakeI2cDevice {
   void set_magnetic_field(const Vec3& field_ut) noexcept;
   // Vanishing from the bus is FakeI2cBus::vanish().
 
-  // --- Observation, without side effects ---
-  [[nodiscard]] std::uint8_t peek_register(std::uint8_t reg) const noexcept;
+  // --- Observation. These bring the model up to the clock's now (samples,
+  // reset completion) but have none of a bus read's side effects (clearing
+  // INT_STATUS, I2C_MST_STATUS). ---
+  [[nodiscard]] std::uint8_t peek_register(std::uint8_t reg) noexcept;
   /// Internal samples taken since construction (across resets).
-  [[nodiscard]] std::uint64_t samples_taken() const noexcept;
-  [[nodiscard]] MonoNs last_sample_ns() const noexcept;
+  [[nodiscard]] std::uint64_t samples_taken() noexcept;
+  [[nodiscard]] MonoNs last_sample_ns() noexcept;
   /// Current sample period in ns, clock error included (0 if the clock is stopped).
-  [[nodiscard]] double sample_period_ns() const noexcept;
-  [[nodiscard]] bool resetting() const noexcept;
+  [[nodiscard]] double sample_period_ns() noexcept;
+  [[nodiscard]] bool resetting() noexcept;
   [[nodiscard]] std::uint64_t device_resets() const noexcept;
-  [[nodiscard]] const FakeAk8975& magnetometer() const noexcept { return ak_; }
+  /// The AK8975 model (not thread-safe against a running chip: for tests).
+  [[nodiscard]] FakeAk8975& magnetometer() noexcept { return ak_; }
 
  private:
   void advance_to(MonoNs t) noexcept;
   void take_sample(MonoNs t, bool last_in_batch) noexcept;
   void run_master(MonoNs t) noexcept;
-  void run_slave(int slave, MonoNs t, std::size_t& ext_offset) noexcept;
-  void run_slave4(MonoNs t) noexcept;
+  void run_slave(int slave, bool due, MonoNs& aux_t, std::size_t& ext_offset) noexcept;
+  void run_slave4(MonoNs& aux_t) noexcept;
   void write_sample_registers(const RawImu& raw) noexcept;
   void reanchor(MonoNs t) noexcept;
   void load_reset_values() noexcept;
@@ -137,6 +140,7 @@ class FakeMpu9150 final : public FakeI2cDevice {
   bool fsync_pin_ = false;
   bool fsync_latch_ = false;
   std::uint32_t strobes_to_miss_ = 0;
+  bool ignoring_strobe_ = false;  ///< inside a strobe this chip does not see
   bool stuck_ = false;
   bool have_held_sample_ = false;
   RawImu held_sample_{};

@@ -67,9 +67,10 @@ struct Mpu9150Config {
   GyroRange gyro_range = GyroRange::k500dps;
   FsyncChannel fsync_channel = FsyncChannel::kTempOutL;
   bool magnetometer = false;
-  /// Upper bound on the magnetometer rate; the chip's I2C master reaches the
-  /// AK8975 every (1 + I2C_MST_DLY) samples, chosen so that the interval is
-  /// at least this rate's period and longer than the 9 ms measurement.
+  /// Upper bound on the magnetometer rate; the chip's I2C master starts an
+  /// AK8975 measurement every (1 + I2C_MST_DLY) samples, chosen so that the
+  /// interval is at least this rate's period and longer than the 9 ms
+  /// measurement. Needs a sample rate of at most 1 kHz.
   double magnetometer_max_rate_hz = 50.0;
   /// false: the sample read stops after TEMP_OUT (8 bytes) and gyro counts are 0.
   /// Ignored when the magnetometer is on (its data follows the gyro registers).
@@ -233,38 +234,37 @@ class Mpu9150 final : public Sensor {
   StepResult step_identify() noexcept;
   StepResult step_configure() noexcept;
   StepResult step_verify() noexcept;
+  StepResult step_failed(Mpu9150Error error, MonoNs retry_delay_ns) noexcept;
   void begin_recovery() noexcept;
-  void recovery_step_failed() noexcept;
   void enter(Mpu9150State state, MonoNs deadline = 0) noexcept;
   void check_one_register() noexcept;
-  void note_transfer(I2cStatus status) noexcept;
-  void parse_block(std::span<const std::uint8_t> block, SensorRead& out) noexcept;
+  void note_failed_transfer(I2cStatus status) noexcept;
+  void parse_block(std::span<std::uint8_t> block, SensorRead& out) noexcept;
   void parse_magnetometer(std::span<const std::uint8_t> data) noexcept;
 
-  BringUpResult identify_magnetometer();
-  BringUpResult slave4_transfer(bool read, std::uint8_t reg, std::uint8_t out_value,
-                                std::uint8_t& in_value);
-  BringUpResult fail_bring_up(Mpu9150Error error, std::string message);
-  std::string describe_transfer_failure(I2cStatus status, std::string_view what) const;
-  template <typename... Args>
-  void set_last_error(const char* format, Args... args) noexcept;
+  Mpu9150Error identify_magnetometer() noexcept;
+  Mpu9150Error slave4_transfer(bool read, std::uint8_t reg, std::uint8_t out_value,
+                               std::uint8_t& in_value) noexcept;
+  Mpu9150Error describe_transfer_failure(I2cStatus status, const char* doing) noexcept;
+  void set_last_error(const char* format, ...) noexcept __attribute__((format(printf, 2, 3)));
 
   I2cBus& bus_;
   Clock& clock_;
   Mpu9150Config config_;
+  std::string bus_name_;  ///< cached: messages are built on paths that must not allocate
   Mpu9150Plan plan_;
   Mpu9150State state_ = Mpu9150State::kOff;
   MonoNs deadline_ = 0;
   bool bringing_up_ = false;         ///< inside bring_up(): the magnetometer stage is allowed
   bool magnetometer_known_ = false;  ///< WIA and ASA read once; recovery reuses them
-  bool recovering_ = false;          ///< next good read reports kRecovered
-  bool report_recovered_ = false;
+  bool recovering_ = false;          ///< a fault is being recovered from
+  bool report_recovered_ = false;    ///< the next good read reports kRecovered
+  Mpu9150Error pending_error_ = Mpu9150Error::kNone;
   std::size_t step_index_ = 0;
   std::uint32_t step_failures_ = 0;
   std::uint32_t consecutive_failures_ = 0;
   MonoNs backoff_ns_ = 0;
   std::size_t next_check_ = 0;
-  I2cStatus last_status_ = I2cStatus::kOk;
   std::uint8_t last_who_am_i_ = 0;
   std::array<std::uint8_t, kI2cMaxBlock> block_{};
   std::array<std::uint8_t, kI2cMaxBlock> previous_block_{};
@@ -274,7 +274,7 @@ class Mpu9150 final : public Sensor {
   std::array<std::uint8_t, 3> asa_{128, 128, 128};
   std::array<double, 3> asa_scale_{1.0, 1.0, 1.0};
   Mpu9150Counters counters_;
-  std::array<char, 192> last_error_{};
+  std::array<char, 384> last_error_{};
 };
 
 }  // namespace omega
