@@ -7,4 +7,5 @@ target_sources(omega_sim PRIVATE
   rig.cpp
   imu_errors.cpp
   signal_source.cpp
-  pair_generator.cpp)
+  pair_generator.cpp
+  poses.cpp)

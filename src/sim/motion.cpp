@@ -26,12 +26,6 @@ void require_orientation(const Quat& q, const char* where) {
                   "|initial_orientation|", norm, "give a unit quaternion (normalize() it)");
 }
 
-// d q / dt for body-axis rate omega: q' = q (x) (0, omega) / 2.
-Eigen::Vector4d quat_rate(const Eigen::Vector4d& q, const Vec3& omega) {
-  const Quat product = Quat(q) * Quat(0.0, omega.x(), omega.y(), omega.z());
-  return 0.5 * product.coeffs();
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------- ConstantSpin
@@ -120,8 +114,26 @@ RigidState SpinRamp::state(double t) const {
 
 // ---------------------------------------------------------------- RandomTumble
 
+namespace {
+
+// d q / dt = q (x) (0, w) / 2 for body-axis rate w (Hamilton product, q = x, y, z, w).
+std::array<double, 4> quat_rate(const std::array<double, 4>& q, const std::array<double, 3>& w) {
+  const double qx = q[0], qy = q[1], qz = q[2], qw = q[3];
+  return {0.5 * (qw * w[0] + qy * w[2] - qz * w[1]), 0.5 * (qw * w[1] + qz * w[0] - qx * w[2]),
+          0.5 * (qw * w[2] + qx * w[1] - qy * w[0]), -0.5 * (qx * w[0] + qy * w[1] + qz * w[2])};
+}
+
+std::array<double, 4> axpy(const std::array<double, 4>& q, double a,
+                           const std::array<double, 4>& k) {
+  return {q[0] + a * k[0], q[1] + a * k[1], q[2] + a * k[2], q[3] + a * k[3]};
+}
+
+}  // namespace
+
 RandomTumble::RandomTumble(const RandomTumbleParams& params)
-    : duration_(params.duration_s), mean_rate_(params.mean_rate), projector_(Mat3::Identity()) {
+    : duration_(params.duration_s),
+      mean_rate_{params.mean_rate.x(), params.mean_rate.y(), params.mean_rate.z()},
+      projector_{1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0} {
   const char* where = "RandomTumble";
   detail::require(std::isfinite(params.duration_s) && params.duration_s > 0.0 &&
                       params.duration_s <= detail::kMaxIntegratedSpan,
@@ -145,20 +157,24 @@ RandomTumble::RandomTumble(const RandomTumbleParams& params)
   require_orientation(params.initial_orientation, where);
   if (params.zero_rate_about) {
     const Vec3 u = unit_axis(*params.zero_rate_about, where);
-    projector_ = Mat3::Identity() - u * u.transpose();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        projector_[static_cast<std::size_t>(3 * r + c)] = (r == c ? 1.0 : 0.0) - u[r] * u[c];
+      }
+    }
   }
 
   std::mt19937_64 engine(params.seed);
-  const auto draw_terms = [&](double rms, std::vector<Sines>& terms) {
+  const auto draw_terms = [&](double rms, std::vector<AxisSines>& terms) {
     const double amplitude = rms * std::sqrt(2.0 / params.components);
     const double span = params.max_frequency_hz - params.min_frequency_hz;
     for (int k = 0; k < params.components; ++k) {
-      Sines s;
-      s.amplitude = Vec3::Constant(amplitude);
-      for (int i = 0; i < 3; ++i) {
-        s.angular_frequency[i] =
+      AxisSines s;
+      for (Sine& axis : s) {
+        axis.amplitude = amplitude;
+        axis.angular_frequency =
             2.0 * kPi * (params.min_frequency_hz + span * detail::uniform01(engine));
-        s.phase[i] = 2.0 * kPi * detail::uniform01(engine);
+        axis.phase = 2.0 * kPi * detail::uniform01(engine);
       }
       terms.push_back(s);
     }
@@ -168,52 +184,69 @@ RandomTumble::RandomTumble(const RandomTumbleParams& params)
 
   const auto count = static_cast<std::size_t>(std::ceil(duration_ / detail::kCheckpointStep)) + 1;
   checkpoints_.reserve(count);
-  Quat q = params.initial_orientation.normalized();
-  checkpoints_.push_back(q);
-  const int n = detail::substeps(detail::kCheckpointStep);
-  const double h = detail::kCheckpointStep / n;
+  const Quat q0 = params.initial_orientation.normalized();
+  checkpoints_.push_back({q0.x(), q0.y(), q0.z(), q0.w()});
   for (std::size_t k = 1; k < count; ++k) {
     const double t0 = static_cast<double>(k - 1) * detail::kCheckpointStep;
-    Eigen::Vector4d x = q.coeffs();
-    for (int i = 0; i < n; ++i) x = rk4_step(x, t0 + i * h, h);
-    q = Quat(x);
-    checkpoints_.push_back(q);
+    checkpoints_.push_back(integrate(checkpoints_.back(), t0, detail::kCheckpointStep));
   }
 }
 
-void RandomTumble::rate_at(double t, Vec3& omega, Vec3& alpha) const noexcept {
-  Vec3 w = mean_rate_;
-  Vec3 a = Vec3::Zero();
-  for (const Sines& s : rate_terms_) {
-    for (int i = 0; i < 3; ++i) {
-      const double arg = s.angular_frequency[i] * t + s.phase[i];
-      w[i] += s.amplitude[i] * std::sin(arg);
-      a[i] += s.amplitude[i] * s.angular_frequency[i] * std::cos(arg);
+RandomTumble::Triple RandomTumble::project(const Triple& v) const noexcept {
+  const auto& p = projector_;
+  return {p[0] * v[0] + p[1] * v[1] + p[2] * v[2], p[3] * v[0] + p[4] * v[1] + p[5] * v[2],
+          p[6] * v[0] + p[7] * v[1] + p[8] * v[2]};
+}
+
+RandomTumble::Triple RandomTumble::rate_at(double t) const noexcept {
+  Triple w = mean_rate_;
+  for (const AxisSines& term : rate_terms_) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      w[i] += term[i].amplitude * std::sin(term[i].angular_frequency * t + term[i].phase);
     }
   }
-  omega = projector_ * w;
-  alpha = projector_ * a;
+  return project(w);
 }
 
-// One RK4 step of the attitude, renormalised (the drift off the unit sphere
-// is O(h^5) per step; renormalising keeps it from accumulating).
-Eigen::Vector4d RandomTumble::rk4_step(const Eigen::Vector4d& q, double t,
-                                       double h) const noexcept {
-  const Vec3 w0 = rate_at(t);
-  const Vec3 wm = rate_at(t + 0.5 * h);
-  const Vec3 w1 = rate_at(t + h);
-  const Eigen::Vector4d k1 = quat_rate(q, w0);
-  const Eigen::Vector4d k2 = quat_rate(q + 0.5 * h * k1, wm);
-  const Eigen::Vector4d k3 = quat_rate(q + 0.5 * h * k2, wm);
-  const Eigen::Vector4d k4 = quat_rate(q + h * k3, w1);
-  return (q + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)).normalized();
+void RandomTumble::rate_and_accel(double t, Vec3& omega, Vec3& alpha) const noexcept {
+  Triple a{0.0, 0.0, 0.0};
+  for (const AxisSines& term : rate_terms_) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      const Sine& s = term[i];
+      a[i] += s.amplitude * s.angular_frequency * std::cos(s.angular_frequency * t + s.phase);
+    }
+  }
+  const Triple w = rate_at(t);
+  const Triple pa = project(a);
+  omega = Vec3(w[0], w[1], w[2]);
+  alpha = Vec3(pa[0], pa[1], pa[2]);
 }
 
-Vec3 RandomTumble::rate_at(double t) const noexcept {
-  Vec3 w;
-  Vec3 a;
-  rate_at(t, w, a);
-  return w;
+// RK4 on the quaternion, renormalised after each step (the drift off the unit
+// sphere is O(h^5) per step; renormalising keeps it from accumulating). The
+// rate at each step's end is reused as the next step's start.
+RandomTumble::Coeffs RandomTumble::integrate(Coeffs q, double t0, double span) const noexcept {
+  if (span <= 0.0) return q;
+  const int n = detail::substeps(span);
+  const double h = span / n;
+  Triple w_start = rate_at(t0);
+  for (int i = 0; i < n; ++i) {
+    const Triple w_mid = rate_at(t0 + (i + 0.5) * h);
+    const Triple w_end = rate_at(t0 + (i + 1) * h);
+    const Coeffs k1 = quat_rate(q, w_start);
+    const Coeffs k2 = quat_rate(axpy(q, 0.5 * h, k1), w_mid);
+    const Coeffs k3 = quat_rate(axpy(q, 0.5 * h, k2), w_mid);
+    const Coeffs k4 = quat_rate(axpy(q, h, k3), w_end);
+    double norm_sq = 0.0;
+    for (std::size_t j = 0; j < 4; ++j) {
+      q[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+      norm_sq += q[j] * q[j];
+    }
+    const double inv = 1.0 / std::sqrt(norm_sq);
+    for (double& c : q) c *= inv;
+    w_start = w_end;
+  }
+  return q;
 }
 
 RigidState RandomTumble::state(double t) const {
@@ -225,20 +258,15 @@ RigidState RandomTumble::state(double t) const {
   auto k = static_cast<std::size_t>(std::floor(t / detail::kCheckpointStep));
   k = std::min(k, checkpoints_.size() - 1);
   const double tk = static_cast<double>(k) * detail::kCheckpointStep;
-  const double span = t - tk;
-  Eigen::Vector4d x = checkpoints_[k].coeffs();
-  const int n = span > 0.0 ? detail::substeps(span) : 0;
-  if (n > 0) {
-    const double h = span / n;
-    for (int i = 0; i < n; ++i) x = rk4_step(x, tk + i * h, h);
-  }
+  const Coeffs q = integrate(checkpoints_[k], tk, t - tk);
   RigidState s;
-  s.orientation = Quat(x);
-  rate_at(t, s.omega, s.alpha);
+  s.orientation = Quat(q[3], q[0], q[1], q[2]);
+  rate_and_accel(t, s.omega, s.alpha);
   Vec3 accel = Vec3::Zero();
-  for (const Sines& term : accel_terms_) {
-    for (int i = 0; i < 3; ++i) {
-      accel[i] += term.amplitude[i] * std::sin(term.angular_frequency[i] * t + term.phase[i]);
+  for (const AxisSines& term : accel_terms_) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      accel[static_cast<Eigen::Index>(i)] +=
+          term[i].amplitude * std::sin(term[i].angular_frequency * t + term[i].phase);
     }
   }
   s.origin_accel = accel;

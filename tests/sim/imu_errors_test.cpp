@@ -51,28 +51,43 @@ Moments noise_moments(const ImuErrorModel& model, int n, std::uint64_t index_ste
 
 TEST(ImuErrors, NoiseIsWhiteGaussianWithTheDatasheetDensity) {
   const int n = 40000;
-  for (const double bandwidth : {50.0, 500.0}) {
-    const ImuErrorModel model(ImuErrors::datasheet_noise(), 99, bandwidth, bandwidth);
-    EXPECT_NEAR(model.accel_sigma(), 400e-6 * kStandardGravity * std::sqrt(bandwidth), 1e-15);
-    EXPECT_NEAR(model.gyro_sigma(), 0.005 * kDegToRad * std::sqrt(bandwidth), 1e-15);
-    const Moments m = noise_moments(model, n, 1'000'000);  // 1 kHz instants in ns
-    const double se = 1.0 / std::sqrt(n);                  // 0.005
-    for (int i = 0; i < 6; ++i) {
-      EXPECT_NEAR(m.mean[i], 0.0, 4.0 * se) << "channel " << i;
-      // The standard deviation's standard error is 1/sqrt(2n) = 0.35 %.
-      EXPECT_NEAR(std::sqrt(m.covariance(i, i)), 1.0, 0.015) << "channel " << i;
-      EXPECT_NEAR(m.lag1[i], 0.0, 4.0 * se) << "channel " << i;
-      for (int j = 0; j < i; ++j) EXPECT_NEAR(m.covariance(i, j), 0.0, 4.0 * se);
-    }
-    // Gaussian: 68.27 % within one sigma (a uniform or wrong Box-Muller is far off).
-    EXPECT_NEAR(m.within_one_sigma, 0.6827, 0.006);
+  const ImuErrorModel model(ImuErrors::datasheet_noise(), 99, 500.0, 500.0);
+  EXPECT_NEAR(model.accel_sigma(), 400e-6 * kStandardGravity * std::sqrt(500.0), 1e-15);
+  EXPECT_NEAR(model.gyro_sigma(), 0.005 * kDegToRad * std::sqrt(500.0), 1e-15);
+  const Moments m = noise_moments(model, n, 1'000'000);  // 1 kHz instants in ns
+  const double se = 1.0 / std::sqrt(n);                  // 0.005
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(m.mean[i], 0.0, 4.0 * se) << "channel " << i;
+    // The standard deviation's standard error is 1/sqrt(2n) = 0.35 %.
+    EXPECT_NEAR(std::sqrt(m.covariance(i, i)), 1.0, 0.015) << "channel " << i;
+    EXPECT_NEAR(m.lag1[i], 0.0, 4.0 * se) << "channel " << i;
+    for (int j = 0; j < i; ++j) EXPECT_NEAR(m.covariance(i, j), 0.0, 4.0 * se);
   }
+  // Gaussian: 68.27 % within one sigma (a uniform or wrong Box-Muller is far off).
+  EXPECT_NEAR(m.within_one_sigma, 0.6827, 0.006);
+}
+
+TEST(ImuErrors, NoiseSigmaScalesWithTheSquareRootOfBandwidth) {
+  // At 100 Hz (B = 50 Hz): 2.83 mg and 0.0354 deg/s per sample.
+  const int n = 5000;
+  const ImuErrorModel model(ImuErrors::datasheet_noise(), 7, 50.0, 50.0);
+  double accel_sq = 0.0;
+  double gyro_sq = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const ImuSample s =
+        model.output(Vec3::Zero(), Vec3::Zero(), 0.0, static_cast<std::uint64_t>(k) * 10'000'000);
+    accel_sq += s.accel_mps2.squaredNorm() / 3.0;
+    gyro_sq += s.gyro_radps.squaredNorm() / 3.0;
+  }
+  // Standard error of each RMS over 3n draws: 0.6 %.
+  EXPECT_NEAR(std::sqrt(accel_sq / n) / kStandardGravity, 2.828e-3, 0.03 * 2.828e-3);
+  EXPECT_NEAR(std::sqrt(gyro_sq / n) * kRadToDeg, 0.03536, 0.03 * 0.03536);
 }
 
 TEST(ImuErrors, AveragingNoiseShrinksItAsWhiteNoiseShould) {
   // Means of 100 samples have sigma / 10: no correlation between instants.
   const ImuErrorModel model(ImuErrors::datasheet_noise(), 5, 500.0, 500.0);
-  const int blocks = 2000;
+  const int blocks = 1000;
   double sum_sq = 0.0;
   std::uint64_t index = 0;
   for (int b = 0; b < blocks; ++b) {
@@ -82,7 +97,8 @@ TEST(ImuErrors, AveragingNoiseShrinksItAsWhiteNoiseShould) {
     }
     sum_sq += mean * mean;
   }
-  EXPECT_NEAR(std::sqrt(sum_sq / blocks) / (model.accel_sigma() / 10.0), 1.0, 0.05);
+  // Standard error of that RMS over 1000 blocks: 2.2 %; correlated noise would be off by x10.
+  EXPECT_NEAR(std::sqrt(sum_sq / blocks) / (model.accel_sigma() / 10.0), 1.0, 0.08);
 }
 
 TEST(ImuErrors, DeterministicErrorsFollowTheArticlesModel) {

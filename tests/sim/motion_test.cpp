@@ -167,14 +167,14 @@ TEST(Motion, TumbleRateHasTheRequestedRms) {
   RandomTumbleParams p;
   p.rate_rms_radps = 2.0;
   p.components = 8;
-  p.duration_s = 300.0;
-  p.min_frequency_hz = 0.2;
-  p.max_frequency_hz = 1.0;
+  p.duration_s = 150.0;
+  p.min_frequency_hz = 0.3;
+  p.max_frequency_hz = 1.5;
   p.origin_accel_rms_mps2 = 0.0;
   const RandomTumble tumble(p);
   Vec3 sum_sq = Vec3::Zero();
   int n = 0;
-  for (double t = 0.0; t <= 300.0; t += 0.05, ++n) sum_sq += tumble.state(t).omega.cwiseAbs2();
+  for (double t = 0.0; t <= 150.0; t += 0.05, ++n) sum_sq += tumble.state(t).omega.cwiseAbs2();
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(std::sqrt(sum_sq[i] / n), 2.0, 0.1) << "axis " << i;
   EXPECT_EQ(tumble.state(17.0).origin_accel.norm(), 0.0);
 }

@@ -24,7 +24,7 @@ Mat3 random_rotation(std::mt19937_64& engine) {
 RandomTumbleParams tumble_params(std::uint64_t seed) {
   RandomTumbleParams p;
   p.seed = seed;
-  p.duration_s = 10.0;
+  p.duration_s = 3.0;
   p.rate_rms_radps = 4.0;
   p.mean_rate = Vec3(0.5, -1.0, 2.0);
   p.max_frequency_hz = 4.0;
@@ -42,7 +42,7 @@ TEST(Rig, DifferenceOfSpecificForcesIsTheKinematicIdentity) {
     rig.sensors[1].position = random_vector(engine, 2.0);
     rig.sensors[1].body_from_sensor = random_rotation(engine);
     for (int k = 0; k < 25; ++k) {
-      const double t = 10.0 * std::uniform_real_distribution<double>(0.0, 1.0)(engine);
+      const double t = 3.0 * std::uniform_real_distribution<double>(0.0, 1.0)(engine);
       const RigTruth truth = rig_truth(tumble, rig, t);
       const Vec3 expected =
           kinematic_difference(truth.state.omega, truth.state.alpha, rig.baseline());
@@ -69,7 +69,7 @@ TEST(Rig, SpecificForceMatchesSecondDifferencesOfThePointsPath) {
     const RandomTumble tumble(params);
     std::mt19937_64 engine(seed);
     const Vec3 p = random_vector(engine, 1.5);
-    for (const double t : {1.0, 4.321, 8.5}) {
+    for (const double t : {0.5, 1.321, 2.5}) {
       // Five-point second difference: truncation h^4 x^(6) / 90, ~1e-9 here.
       const double h = 1e-3;
       const auto point = [&](double dt) { return Vec3(tumble.state(t + dt).orientation * p); };

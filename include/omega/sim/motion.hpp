@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -130,22 +131,30 @@ class RandomTumble final : public MotionProfile {
   [[nodiscard]] double end_time() const noexcept override { return duration_; }
 
  private:
-  struct Sines {
-    Vec3 amplitude;
-    Vec3 angular_frequency;
-    Vec3 phase;
+  // Plain arrays rather than Eigen types: the attitude is integrated at
+  // construction, and this inner loop is the cost of a tumble (it has to stay
+  // cheap in unoptimised sanitizer builds too).
+  using Coeffs = std::array<double, 4>;  ///< quaternion x, y, z, w (Eigen's order)
+  using Triple = std::array<double, 3>;
+  struct Sine {
+    double amplitude = 0.0;
+    double angular_frequency = 0.0;
+    double phase = 0.0;
   };
-  void rate_at(double t, Vec3& omega, Vec3& alpha) const noexcept;
-  [[nodiscard]] Vec3 rate_at(double t) const noexcept;
-  [[nodiscard]] Eigen::Vector4d rk4_step(const Eigen::Vector4d& q, double t,
-                                         double h) const noexcept;
+  using AxisSines = std::array<Sine, 3>;  ///< one sinusoid per axis
+
+  [[nodiscard]] Triple rate_at(double t) const noexcept;
+  void rate_and_accel(double t, Vec3& omega, Vec3& alpha) const noexcept;
+  [[nodiscard]] Triple project(const Triple& v) const noexcept;
+  /// RK4 from (t0, q) over span in equal steps of at most kMaxSubstep.
+  [[nodiscard]] Coeffs integrate(Coeffs q, double t0, double span) const noexcept;
 
   double duration_;
-  Vec3 mean_rate_;
-  Mat3 projector_;  ///< identity, or I - u u^T for zero_rate_about = u
-  std::vector<Sines> rate_terms_;
-  std::vector<Sines> accel_terms_;
-  std::vector<Quat> checkpoints_;  ///< orientation at k * kCheckpointStep
+  Triple mean_rate_;
+  std::array<double, 9> projector_;  ///< row-major; identity, or I - u u^T
+  std::vector<AxisSines> rate_terms_;
+  std::vector<AxisSines> accel_terms_;
+  std::vector<Coeffs> checkpoints_;  ///< attitude at k * kCheckpointStep
 };
 
 }  // namespace omega::sim

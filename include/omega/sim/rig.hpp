@@ -45,13 +45,15 @@ void check_rig(const Rig& rig);
 struct RigTruth {
   double t = 0.0;
   RigidState state;
-  Vec3 baseline = Vec3::Zero();          ///< d, body axes
-  Vec3 omega_perp = Vec3::Zero();        ///< omega minus its component along d
-  double omega_parallel = 0.0;           ///< omega . d / |d|, not observable from the pair
-  Vec3 alpha_perp = Vec3::Zero();        ///< alpha minus its component along d
-  std::array<Vec3, 2> specific_force{};  ///< per sensor, body axes
-  std::array<Vec3, 2> accel_ideal{};     ///< per sensor, its own axes (mount applied)
-  std::array<Vec3, 2> gyro_ideal{};      ///< per sensor, its own axes
+  Vec3 baseline = Vec3::Zero();    ///< d, body axes
+  Vec3 omega_perp = Vec3::Zero();  ///< omega minus its component along d
+  double omega_parallel = 0.0;     ///< omega . d / |d|, not observable from the pair
+  Vec3 alpha_perp = Vec3::Zero();  ///< alpha minus its component along d
+  /// Per sensor, body axes.
+  std::array<Vec3, 2> specific_force{Vec3::Zero(), Vec3::Zero()};
+  /// What an ideal accelerometer and gyro read, per sensor, in its own axes.
+  std::array<Vec3, 2> accel_ideal{Vec3::Zero(), Vec3::Zero()};
+  std::array<Vec3, 2> gyro_ideal{Vec3::Zero(), Vec3::Zero()};
   /// f2 - f1, body axes.
   [[nodiscard]] Vec3 specific_force_difference() const {
     return specific_force[1] - specific_force[0];
