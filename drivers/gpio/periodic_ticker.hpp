@@ -1,0 +1,48 @@
+// The absolute-deadline timing shared by the timer and gpio-out triggers.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "clock/clock.hpp"
+#include "gpio/stoppable_sleep.hpp"
+#include "gpio/tick_schedule.hpp"
+#include "gpio/trigger.hpp"
+
+namespace omega {
+
+struct PeriodicTiming {
+  MonoNs period_ns = 0;        ///< required, > 0
+  MonoNs first_tick_ns = 0;    ///< absolute time of tick 0; 0: one period after the first wait()
+  MonoNs max_lateness_ns = 0;  ///< a deadline already passed by more than this at wait() is missed
+  MonoNs stop_poll_ns = kDefaultStopPollNs;
+};
+
+/// Throws std::invalid_argument naming the bad field and the fix.
+void validate(const PeriodicTiming& timing);
+
+class PeriodicTicker {
+ public:
+  PeriodicTicker(Clock& clock, const PeriodicTiming& timing);
+
+  /// Sleeps until the next deadline. On kTick: tick.index and tick.missed are
+  /// set and tick.t_ns is the clock on waking (the deadline itself on a ManualClock).
+  WaitResult wait(Tick& tick, MonoNs timeout_ns) noexcept;
+  /// Counts a tick that was reached but could not be delivered (a failed strobe):
+  /// the next delivered tick reports it as missed.
+  void add_missed(std::uint64_t n) noexcept { pending_missed_ += n; }
+  void stop() noexcept { stop_.store(true, std::memory_order_release); }
+  [[nodiscard]] bool stopped() const noexcept { return stop_.load(std::memory_order_acquire); }
+  [[nodiscard]] Clock& clock() const noexcept { return clock_; }
+  [[nodiscard]] MonoNs period() const noexcept { return schedule_.period(); }
+
+ private:
+  Clock& clock_;
+  TickSchedule schedule_;
+  MonoNs first_tick_;
+  MonoNs stop_poll_;
+  std::atomic<bool> stop_{false};
+  std::uint64_t pending_missed_ = 0;
+};
+
+}  // namespace omega
