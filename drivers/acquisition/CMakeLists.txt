@@ -1,1 +1,5 @@
-# Sources of this module are added to omega_drivers with target_sources().
+# Synchronous acquisition: ticks in, tagged and flagged sample pairs out.
+target_sources(omega_drivers PRIVATE
+  duration_histogram.cpp
+  sync_timing.cpp
+  sync_acquisition.cpp)
