@@ -1,1 +1,2 @@
 # Bench programs: accuracy, bus budget, performance. Not unit tests.
+add_subdirectory(bus)

@@ -98,7 +98,10 @@ void FakeI2cBus::spend(std::uint32_t bits) noexcept {
   counters_.bits += bits;
   const MonoNs ns = timing_.bits_ns(bits);
   counters_.busy_ns += ns;
-  if (ns > 0) clock_.sleep_for(ns);
+  // Deadlines are absolute from the transfer's start, so a late wake-up in
+  // the header does not also delay the end of the data phase.
+  transfer_deadline_ += ns;
+  if (ns > 0) clock_.sleep_until(transfer_deadline_);
 }
 
 FakeI2cBus::Outcome FakeI2cBus::decide(std::uint8_t address) noexcept {
@@ -120,6 +123,7 @@ I2cStatus FakeI2cBus::transfer(FakeTransferKind kind, std::uint8_t address, std:
                                std::span<std::uint8_t> data) noexcept {
   ++counters_.transfers;
   const MonoNs start = clock_.now();
+  transfer_deadline_ = start;
   auto finish = [&](I2cStatus status) {
     if (logging_ && log_.size() < log_.capacity()) {
       log_.push_back(FakeTransfer{kind, address, reg, data.empty() ? std::uint8_t{0} : data[0],
@@ -138,7 +142,8 @@ I2cStatus FakeI2cBus::transfer(FakeTransferKind kind, std::uint8_t address, std:
   }
   if (timing_.per_transfer_overhead_ns > 0) {
     counters_.busy_ns += timing_.per_transfer_overhead_ns;
-    clock_.sleep_for(timing_.per_transfer_overhead_ns);
+    transfer_deadline_ += timing_.per_transfer_overhead_ns;
+    clock_.sleep_until(transfer_deadline_);
   }
 
   using namespace i2c_timing;
@@ -168,7 +173,8 @@ I2cStatus FakeI2cBus::transfer(FakeTransferKind kind, std::uint8_t address, std:
     ++counters_.timeouts;
     const MonoNs hold = faults_[address].timeout_hold_ns;
     counters_.busy_ns += hold;
-    clock_.sleep_for(hold);
+    transfer_deadline_ += hold;
+    clock_.sleep_until(transfer_deadline_);
     return finish(I2cStatus::kTimeout);
   }
   // Either answering device pulls SDA low for the address ACK.

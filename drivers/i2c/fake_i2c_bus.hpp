@@ -171,6 +171,7 @@ class FakeI2cBus final : public I2cBus {
   FakeBusCounters counters_;
   bool logging_ = false;
   std::vector<FakeTransfer> log_;
+  MonoNs transfer_deadline_ = 0;  ///< end of the bits charged so far in this transfer
 };
 
 }  // namespace omega
