@@ -1,2 +1,4 @@
 # Sources of this module are added to omega_calibration with target_sources().
-target_sources(omega_calibration PRIVATE affine_fit.cpp pose_spread.cpp)
+target_sources(omega_calibration PRIVATE affine_fit.cpp pose_spread.cpp calibration_record.cpp)
+# The record names accelerometer and gyro ranges (omega/units.hpp).
+target_link_libraries(omega_calibration PUBLIC omega_units)
