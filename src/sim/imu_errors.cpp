@@ -20,6 +20,15 @@ double noise_sigma(double density, double bandwidth_hz) {
   return density * std::sqrt(bandwidth_hz);
 }
 
+double dlpf_noise_bandwidth_hz(double dlpf_bandwidth_hz, double sample_rate_hz) {
+  detail::require(std::isfinite(dlpf_bandwidth_hz) && dlpf_bandwidth_hz > 0.0,
+                  "dlpf_noise_bandwidth_hz", "dlpf_bandwidth_hz", dlpf_bandwidth_hz,
+                  "give the DLPF's -3 dB bandwidth in Hz (PS-MPU-9150A table: 260 ... 5 Hz)");
+  detail::require(std::isfinite(sample_rate_hz) && sample_rate_hz > 0.0, "dlpf_noise_bandwidth_hz",
+                  "sample_rate_hz", sample_rate_hz, "give the output rate in Hz, > 0");
+  return std::min(kPi / 2.0 * dlpf_bandwidth_hz, sample_rate_hz / 2.0);
+}
+
 Mat3 misalignment_matrix(const Vec3& rotation_rad, const Vec3& nonorthogonality_rad) {
   const double angle = rotation_rad.norm();
   const Mat3 rotation = angle > 0.0

@@ -1,5 +1,6 @@
 #include "omega/sim/signal_source.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -47,14 +48,25 @@ SimulatedImuSource::SimulatedImuSource(std::shared_ptr<const MotionProfile> moti
   }
 }
 
-ImuSample SimulatedImuSource::sample(MonoNs t) {
-  const double ts = sim_time(t);
-  const RigidState state = motion_->state(ts);
+ImuSample SimulatedImuSource::sample(MonoNs t) noexcept {
+  double ts = sim_time(t);
+  if (ts < motion_->start_time() || ts > motion_->end_time()) {
+    ++out_of_span_;
+    ts = std::clamp(ts, motion_->start_time(), motion_->end_time());
+  }
+  RigidState state;
+  try {
+    state = motion_->state(ts);
+  } catch (...) {
+    ++out_of_span_;
+    return last_;
+  }
   const RigSensor& sensor = rig_.sensors[sensor_];
   const Vec3 accel =
       sensor.body_from_sensor.transpose() * specific_force_at(state, sensor.position);
   const Vec3 rate = sensor.body_from_sensor.transpose() * state.omega;
-  return model_.output(accel, rate, ts, static_cast<std::uint64_t>(t - t0_ns_));
+  last_ = model_.output(accel, rate, ts, static_cast<std::uint64_t>(t - t0_ns_));
+  return last_;
 }
 
 RigTruth SimulatedImuSource::truth(MonoNs t) const {

@@ -17,6 +17,11 @@ TEST(ImuErrors, DensityMapsToSigmaThroughTheNoiseBandwidth) {
   EXPECT_NEAR(noise_sigma(kAccelNoiseDensity, 500.0) / kStandardGravity, 8.9443e-3, 1e-7);
   EXPECT_NEAR(noise_sigma(kGyroNoiseDensity, 50.0) * kRadToDeg, 0.035355, 1e-6);
   EXPECT_THROW((void)noise_sigma(kAccelNoiseDensity, 0.0), std::invalid_argument);
+  // Behind the chip's DLPF (taken as one pole), capped at Nyquist.
+  EXPECT_NEAR(dlpf_noise_bandwidth_hz(184.0, 1000.0), 289.03, 0.01);
+  EXPECT_NEAR(dlpf_noise_bandwidth_hz(44.0, 1000.0), 69.115, 0.001);
+  EXPECT_DOUBLE_EQ(dlpf_noise_bandwidth_hz(260.0, 100.0), 50.0);
+  EXPECT_THROW((void)dlpf_noise_bandwidth_hz(0.0, 1000.0), std::invalid_argument);
   EXPECT_THROW((void)noise_sigma(-1.0, 10.0), std::invalid_argument);
 }
 

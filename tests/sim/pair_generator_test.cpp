@@ -162,6 +162,31 @@ TEST(SimulatedImuSource, IsDeterministicWhateverTheCallPattern) {
             (o1.accel_mps2 - truth.specific_force[0]).x());
 }
 
+TEST(SimulatedImuSource, HoldsTheBodyOutsideTheProfilesSpan) {
+  // A fake chip samples from noexcept code: past the end of a pendulum released
+  // once, the source holds the last state and counts it instead of throwing.
+  PendulumParams params = article_pendulum(30.0);
+  params.duration_s = 1.0;
+  const auto motion = std::make_shared<PendulumMotion>(params);
+  const Rig rig = article_rig(0.533);
+  SimulatedImuSource source(motion, rig, 0, ImuErrors::ideal(), SourceNoise{}, 0);
+  const ImuSample inside = source.sample(999'000'000);
+  EXPECT_EQ(source.out_of_span_samples(), 0u);
+  const ImuSample past = source.sample(2'500'000'000);
+  EXPECT_EQ(source.out_of_span_samples(), 1u);
+  const RigTruth at_end = rig_truth(*motion, rig, 1.0);
+  EXPECT_LT((past.accel_mps2 - at_end.specific_force[0]).norm(), 1e-12);
+  EXPECT_GT((inside.accel_mps2 - past.accel_mps2).norm(), 0.0);
+  // A tumble is defined from 0 on: before that it is held at its start.
+  RandomTumbleParams tumble;
+  tumble.duration_s = 2.0;
+  const auto tumbling = std::make_shared<RandomTumble>(tumble);
+  SimulatedImuSource early(tumbling, rig, 1, ImuErrors::ideal(), SourceNoise{}, 1'000'000'000);
+  const ImuSample before = early.sample(0);
+  EXPECT_EQ(early.out_of_span_samples(), 1u);
+  EXPECT_LT((before.gyro_radps - tumbling->state(0.0).omega).norm(), 1e-15);
+}
+
 TEST(SimulatedImuSource, RefusesBadConstruction) {
   const Rig rig = article_rig(0.533);
   EXPECT_THROW(SimulatedImuSource(nullptr, rig, 0, ImuErrors::ideal(), SourceNoise{}, 0),

@@ -33,6 +33,13 @@ inline constexpr double kGyroNoiseDensity = 0.005 * kDegToRad;
 /// sigma = density * sqrt(bandwidth_hz).
 [[nodiscard]] double noise_sigma(double density, double bandwidth_hz);
 
+/// The noise bandwidth to give a source feeding a chip model that does not
+/// filter (the fake MPU-9150 does not model its DLPF): the equivalent noise
+/// bandwidth of the DLPF's -3 dB bandwidth taken as one pole, pi/2 x
+/// dlpf_bandwidth_hz, but no more than the Nyquist band of the output rate.
+/// For DLPF_CFG 1 (184 Hz) at 1 kHz: 289 Hz; DLPF_CFG 3 (44 Hz): 69 Hz.
+[[nodiscard]] double dlpf_noise_bandwidth_hz(double dlpf_bandwidth_hz, double sample_rate_hz);
+
 /// M from a small rotation of the sensitive triad (rotation vector, rad) and
 /// its non-orthogonality: (y tilted towards x, z towards x, z towards y), rad.
 /// Rows are unit vectors, so scale stays entirely in S.

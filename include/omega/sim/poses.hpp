@@ -23,12 +23,6 @@ struct PoseAverage {
   std::array<Vec3, 2> accel_truth{Vec3::Zero(), Vec3::Zero()};
   std::array<Vec3, 2> gyro_truth{Vec3::Zero(), Vec3::Zero()};
   std::size_t samples = 0;
-};                                                     ///< mean of the quantised SI readings, m/s^2
-std::array<Vec3, 2> gyro{Vec3::Zero(), Vec3::Zero()};  ///< rad/s
-std::array<Vec3, 2> accel_truth{
-    Vec3::Zero(), Vec3::Zero()};  ///< mean of the ideal readings (error-free, unquantised)
-std::array<Vec3, 2> gyro_truth{Vec3::Zero(), Vec3::Zero()};
-std::size_t samples = 0;
 };
 
 /// Averages the first `samples` pairs of a generator (samples >= 1).

@@ -45,11 +45,18 @@ class SimulatedImuSource final : public ImuSignalSource {
                      MonoNs t0_ns);
 
   /// Deterministic in t: the same t gives the same sample whatever was asked
-  /// before (the noise is keyed by t - t0_ns). Throws std::out_of_range when
-  /// the profile does not cover t.
-  ImuSample sample(MonoNs t) override;
+  /// before (the noise is keyed by t - t0_ns). Never throws, because a fake
+  /// chip samples from noexcept code: outside the profile's span (a pendulum
+  /// released once, past its duration_s; a tumble before 0 or past its end)
+  /// the body is held at the span's nearest end; should a profile still
+  /// throw, the previous sample is repeated. Either way the sample is counted
+  /// in out_of_span_samples() so the caller can report it.
+  ImuSample sample(MonoNs t) noexcept override;
 
+  /// Samples the profile could not give as asked, since construction.
+  [[nodiscard]] std::uint64_t out_of_span_samples() const noexcept { return out_of_span_; }
   [[nodiscard]] double sim_time(MonoNs t) const noexcept { return sim_seconds(t, t0_ns_); }
+  /// The truth at t (throws std::out_of_range outside the profile's span).
   [[nodiscard]] RigTruth truth(MonoNs t) const;
   [[nodiscard]] MonoNs t0_ns() const noexcept { return t0_ns_; }
   [[nodiscard]] const ImuErrorModel& model() const noexcept { return model_; }
@@ -60,6 +67,8 @@ class SimulatedImuSource final : public ImuSignalSource {
   std::size_t sensor_;
   ImuErrorModel model_;
   MonoNs t0_ns_;
+  std::uint64_t out_of_span_ = 0;
+  ImuSample last_;
 };
 
 /// Both sensors of a rig, sharing one motion and one rig seed.
