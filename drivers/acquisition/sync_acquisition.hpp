@@ -20,7 +20,8 @@
 //  kPairSensorRecovered  a sensor's first good read after its reset/reconfigure.
 //
 // next() does not allocate, lock or throw. counters() may be called from any
-// thread (relaxed atomics, one writer).
+// thread (relaxed atomics, one writer): each counter is exact and only grows,
+// but one snapshot is not taken at a single instant across counters.
 #pragma once
 
 #include <array>

@@ -350,23 +350,37 @@ TEST(SyncAcquisition, CountersCanBeReadFromAnotherThreadWhileSampling) {
   rig.first.read_starts.reserve(20000);
   rig.second.read_starts.reserve(20000);
   std::atomic<bool> done{false};
-  std::atomic<bool> went_backwards{false};
+  std::atomic<bool> inconsistent{false};
   std::atomic<int> snapshots{0};
+  // Each counter is its own relaxed atomic: a snapshot is not one instant
+  // across counters, but every counter only ever grows.
   std::thread reader([&] {
-    std::uint64_t last = 0;
+    AcquisitionCounters last;
     while (!done.load()) {
       const AcquisitionCounters c = rig.acquisition.counters();
-      if (c.pairs < last || c.ticks < c.pairs) went_backwards = true;
-      last = c.pairs;
+      if (c.pairs < last.pairs || c.ticks < last.ticks || c.skew.count < last.skew.count) {
+        inconsistent = true;
+      }
+      last = c;
       snapshots.fetch_add(1);
     }
   });
+  // Every 1000 pairs, wait for the reader to take a snapshot, so reads and
+  // writes really interleave however the threads are scheduled.
+  auto wait_for_snapshot = [&] {
+    const int seen = snapshots.load();
+    while (snapshots.load() == seen) std::this_thread::yield();
+  };
   SamplePair pair;
-  for (int i = 0; i < 20000; ++i) rig.acquisition.next(pair);
+  for (int i = 0; i < 20000; ++i) {
+    if (i % 1000 == 0) wait_for_snapshot();
+    rig.acquisition.next(pair);
+  }
+  wait_for_snapshot();
   done = true;
   reader.join();
-  EXPECT_FALSE(went_backwards.load());
-  EXPECT_GT(snapshots.load(), 0);
+  EXPECT_FALSE(inconsistent.load());
+  EXPECT_GE(snapshots.load(), 21);
   EXPECT_EQ(rig.acquisition.counters().pairs, 20000u);
 }
 
