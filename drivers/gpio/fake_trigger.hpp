@@ -27,7 +27,9 @@ struct FakeTriggerConfig {
 /// to the next tick that is due, not dropped and not inside a stall. A tick
 /// whose time has already passed when wait() is called is missed, as with the
 /// real periodic triggers; every tick skipped for any reason is reported in
-/// the next delivered tick's `missed`.
+/// the next delivered tick's `missed`. Meant for a ManualClock: it sleeps on
+/// the clock in one piece, so on a real clock stop() from another thread takes
+/// effect at the next wait() rather than waking the current one.
 class FakeTrigger final : public Trigger {
  public:
   using TickHook = std::function<void(const Tick&)>;
