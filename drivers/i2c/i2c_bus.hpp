@@ -13,9 +13,9 @@ namespace omega {
 
 enum class I2cStatus : std::uint8_t {
   kOk,
-  kNack,         ///< no acknowledge: the address or the register was not acknowledged
+  kNack,         ///< no acknowledge (ENXIO, EREMOTEIO): address or register not acknowledged
   kTimeout,      ///< the adapter timed out or the bus is stuck (ETIMEDOUT, EAGAIN)
-  kBusError,     ///< arbitration lost, I/O error, or any other adapter failure (EIO, EREMOTEIO...)
+  kBusError,     ///< arbitration lost, I/O error, or any other adapter failure (EIO, EPROTO...)
   kUnsupported,  ///< the adapter lacks this kind of transfer
   kInvalidArgument,  ///< a length or address outside what the call allows
 };
