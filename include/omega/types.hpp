@@ -43,7 +43,7 @@ struct ImuSample {
 /// Flags carried by a SamplePair from acquisition into the pipeline.
 enum PairFlag : std::uint32_t {
   kPairHardwareSync = 1u << 0,  ///< both chips were strobed by one hardware trigger
-  kPairTagMismatch = 1u << 1,   ///< the two FSYNC tags disagree
+  kPairTagMismatch = 1u << 1,   ///< the FSYNC tags disagree, or one is missing on a synchronous trigger
   kPairAfterMissedTick = 1u << 2,
   kPairOverrun = 1u << 3,       ///< the reads did not finish before the next tick
   kPairSensorFault = 1u << 4,   ///< at least one read failed; values are not valid
