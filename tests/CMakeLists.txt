@@ -1,5 +1,11 @@
 # omega_add_gtest(NAME SOURCES a.cpp b.cpp [LIBS lib...])
 # Builds one GoogleTest binary and registers each of its tests with CTest.
+# Counts the binary's heap allocations (replaces the global operator new), so
+# a test can show that a per-sample path allocates nothing.
+add_library(omega_test_allocation_counter OBJECT support/allocation_counter.cpp)
+target_include_directories(omega_test_allocation_counter PUBLIC support)
+target_link_libraries(omega_test_allocation_counter PRIVATE omega_warnings)
+
 function(omega_add_gtest name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})

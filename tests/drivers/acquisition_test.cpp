@@ -14,7 +14,7 @@
 #include "acquisition/duration_histogram.hpp"
 #include "acquisition/sync_acquisition.hpp"
 #include "acquisition/sync_timing.hpp"
-#include "acquisition_allocation_counter.hpp"
+#include "allocation_counter.hpp"
 #include "clock/clock.hpp"
 #include "gpio/fake_gpio.hpp"
 #include "gpio/fake_trigger.hpp"
@@ -337,10 +337,10 @@ TEST(SyncAcquisition, NextAllocatesNothing) {
   SyncAcquisition acquisition(strobe, a, b, clock, default_config());
   SamplePair pair;
   ASSERT_EQ(acquisition.next(pair), AcquireResult::kPair);  // warm-up
-  const std::uint64_t before = test::heap_allocations();
+  const std::uint64_t before = test::allocation_count();
   for (int i = 0; i < 1000; ++i) acquisition.next(pair);
   const AcquisitionCounters c = acquisition.counters();
-  EXPECT_EQ(test::heap_allocations() - before, 0u);
+  EXPECT_EQ(test::allocation_count() - before, 0u);
   EXPECT_EQ(c.pairs, 1001u);
   EXPECT_EQ(edges, 2 * 1001);
 }
