@@ -63,8 +63,8 @@ struct CalibrationConfig {
 
 struct CalibrationRecord {
   CalibrationMethod method = CalibrationMethod::kRelative;  ///< the procedure that was run
-  std::chrono::sys_seconds
-      created_utc{};  ///< whole seconds; sub-second digits in a file are dropped
+  /// Whole seconds; sub-second digits in a file are dropped.
+  std::chrono::sys_seconds created_utc{};
   std::array<std::uint8_t, 2> addresses = kDefaultSensorAddresses;  ///< sensor 1, sensor 2
   CalibrationConfig configuration;
   CalibrationSet set;
