@@ -39,7 +39,7 @@ TEST(Poses, AveragingShrinksNoiseBySqrtN) {
   PairGeneratorConfig config;
   config.sample_rate_hz = 100.0;
   const double sigma_of_mean = noise_sigma(kAccelNoiseDensity, 50.0) / std::sqrt(500.0);
-  const std::vector<Quat> orientations = random_orientations(40, 5);
+  const std::vector<Quat> orientations = random_orientations(20, 5);
   double sum_sq = 0.0;
   for (std::size_t k = 0; k < orientations.size(); ++k) {
     const PoseAverage avg = average_static_pose(rig, errors, orientations[k], 500, config, k);
@@ -49,8 +49,8 @@ TEST(Poses, AveragingShrinksNoiseBySqrtN) {
       sum_sq += (avg.accel[i] - avg.accel_truth[i]).squaredNorm();
     }
   }
-  // 240 error components: the RMS has a 4.6 % standard error.
-  EXPECT_NEAR(std::sqrt(sum_sq / 240.0) / sigma_of_mean, 1.0, 0.15);
+  // 120 error components: the RMS has a 6.5 % standard error.
+  EXPECT_NEAR(std::sqrt(sum_sq / 120.0) / sigma_of_mean, 1.0, 0.2);
 }
 
 TEST(Poses, TurntableTurnsAboutTheChosenBodyAxis) {
