@@ -1,2 +1,3 @@
 # Bench programs: accuracy, bus budget, performance. Not unit tests.
+add_subdirectory(accuracy)
 add_subdirectory(bus)

@@ -1,1 +1,2 @@
-# Sources of this module are added to omega_core with target_sources().
+# Kinematics and the three estimators (pure core).
+target_sources(omega_estimators PRIVATE kinematics.cpp article_estimators.cpp fused.cpp)

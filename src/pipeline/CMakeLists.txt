@@ -1,1 +1,2 @@
-# Sources of this module are added to omega_core with target_sources().
+# The per-pair pipeline: SI -> calibration -> Bessel -> estimators.
+target_sources(omega_pipeline PRIVATE pipeline.cpp)

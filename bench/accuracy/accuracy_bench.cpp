@@ -1,0 +1,337 @@
+// Accuracy benchmark: the article's nine pendulum runs through the simulator
+// and the full pipeline, laid out like the article's Table 1.
+//
+// Each run: the article's pendulum (sim::article_pendulum) released at t = 0
+// from 15, 30 or 45 deg, sensor 1 at 1.77 m, baseline D = 0.533, 0.833 or
+// 1.133 m, 10 s, sampled at 100 Hz (as the article) and at 1 kHz. Each chip
+// carries residual calibration errors drawn from
+// sim::ErrorSigmas::residual_after_calibration() (5 mg bias, 0.5 % scale,
+// 0.3 deg misalignment, datasheet noise), one draw per seed; results are
+// pooled over several seeds.
+//
+// The reference is the true rate about Y seen through the pipeline's own
+// Bessel filter, i.e. what a perfect gyro shows after the same filter: the
+// article's reference was its gyros, filtered like the accelerometers. Errors
+// in deg/s:
+//   min rate: RMS over +-25 ms around each turning point (|omega| at a local minimum)
+//   max rate: RMS over +-25 ms around each |omega| peak
+//   run:      RMS over the whole run
+//   sign:     samples where the estimate claims a sign (|omega| > 3 sigma)
+//             and the reference has the other sign
+// Usage: omega_accuracy_bench [--seeds N] [--first-seed S] [--markdown]
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "omega/bessel.hpp"
+#include "omega/pipeline.hpp"
+#include "omega/sim/imu_errors.hpp"
+#include "omega/sim/pair_generator.hpp"
+#include "omega/sim/pendulum.hpp"
+#include "omega/sim/rig.hpp"
+
+namespace {
+
+using omega::kRadToDeg;
+
+constexpr double kRunSeconds = 10.0;
+/// The arm is held at the release angle this long before it is let go: the
+/// pipeline starts on a body at rest, as it does when a user starts it before
+/// releasing the arm. Metrics cover the kRunSeconds after the release.
+constexpr double kHoldSeconds = 1.0;
+constexpr double kWindowS = 0.025;
+
+/// The article's Table 1 (method.md section 5), deg/s presumably: min, max.
+struct ArticleCell {
+  double min_rate_error;
+  double max_rate_error;
+};
+constexpr ArticleCell kArticle[3][3] = {
+    {{2.540, 0.380}, {2.410, 0.420}, {2.200, 0.400}},
+    {{1.830, 0.230}, {1.620, 0.220}, {2.380, 0.140}},
+    {{1.430, 0.180}, {1.010, 0.156}, {0.920, 0.102}},
+};
+
+/// Pooled squared errors of one estimator over several runs.
+struct Accumulator {
+  double min_sq = 0.0;
+  long min_n = 0;
+  double max_sq = 0.0;
+  long max_n = 0;
+  double run_sq = 0.0;
+  long run_n = 0;
+  long sign_errors = 0;
+  long within_2sigma = 0;
+  double worst_seed_min = 0.0;  ///< largest per-seed min-rate RMS
+
+  [[nodiscard]] double min_rms() const { return std::sqrt(min_sq / std::max(min_n, 1L)); }
+  [[nodiscard]] double max_rms() const { return std::sqrt(max_sq / std::max(max_n, 1L)); }
+  [[nodiscard]] double run_rms() const { return std::sqrt(run_sq / std::max(run_n, 1L)); }
+  [[nodiscard]] double coverage() const {
+    return static_cast<double>(within_2sigma) / static_cast<double>(std::max(run_n, 1L));
+  }
+};
+
+struct Series {
+  std::vector<double> truth;      ///< rad/s, unfiltered
+  std::vector<double> reference;  ///< rad/s
+  std::vector<double> omega[3];   ///< fused, centripetal, tangential
+  std::vector<double> sigma[3];
+  double peak = 0.0;
+};
+
+/// A motion profile delayed by `delay` seconds: the pendulum is released at
+/// sim time `delay` instead of 0 (and held before).
+class DelayedMotion final : public omega::sim::MotionProfile {
+ public:
+  DelayedMotion(std::shared_ptr<const omega::sim::MotionProfile> inner, double delay)
+      : inner_(std::move(inner)), delay_(delay) {}
+  [[nodiscard]] omega::sim::RigidState state(double t) const override {
+    return inner_->state(t - delay_);
+  }
+  [[nodiscard]] double end_time() const noexcept override { return inner_->end_time() + delay_; }
+
+ private:
+  std::shared_ptr<const omega::sim::MotionProfile> inner_;
+  double delay_;
+};
+
+Series run_once(double rate_hz, double baseline_m, double release_deg, std::uint64_t seed) {
+  using namespace omega;
+  auto pendulum = std::make_shared<sim::PendulumMotion>(sim::article_pendulum(release_deg));
+  auto motion = std::make_shared<DelayedMotion>(pendulum, kHoldSeconds);
+  const sim::Rig rig = sim::article_rig(baseline_m);
+  const auto errors = sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), seed);
+  sim::PairGeneratorConfig gen_config;
+  gen_config.sample_rate_hz = rate_hz;
+  gen_config.noise_seed = seed;
+  const sim::PairGenerator generator(motion, rig, errors, gen_config);
+
+  PipelineConfig config;
+  config.sample_rate_hz = rate_hz;
+  config.baseline_m = rig.baseline();
+  config.sign_axis = Vec3::UnitY();
+  Pipeline pipeline(config);
+
+  BesselFilter reference_filter(
+      design_bessel_lowpass(config.filter_order, config.filter_cutoff_hz, rate_hz));
+  reference_filter.reset_steady(0.0);  // held at rest before the release
+
+  const auto hold = static_cast<std::uint64_t>(std::llround(kHoldSeconds * rate_hz));
+  const auto count = static_cast<std::uint64_t>(std::llround(kRunSeconds * rate_hz));
+  Series s;
+  for (auto& v : s.omega) v.reserve(count);
+  for (auto& v : s.sigma) v.reserve(count);
+  s.reference.reserve(count);
+  for (std::uint64_t k = 0; k < hold + count; ++k) {
+    const sim::SimPair sp = generator.at(k);
+    const double truth = sp.truth.state.omega.y();
+    const double reference = reference_filter.filter(truth);
+    const PipelineOutput out = pipeline.process(sp.pair);
+    if (k < hold) continue;
+    const Estimate* est[3] = {&out.fused, &out.centripetal, &out.tangential};
+    for (int e = 0; e < 3; ++e) {
+      s.omega[e].push_back(est[e]->omega);
+      s.sigma[e].push_back(est[e]->sigma);
+    }
+    s.reference.push_back(reference);
+    s.truth.push_back(truth);
+    s.peak = std::max(s.peak, std::abs(reference));
+  }
+  return s;
+}
+
+/// Sample indices of |reference| local minima (turning points) and maxima
+/// (peaks), keeping only those whose +-25 ms window lies inside the run.
+void find_extrema(const std::vector<double>& ref, double rate_hz, std::vector<std::size_t>& minima,
+                  std::vector<std::size_t>& maxima) {
+  const auto half = static_cast<std::size_t>(std::llround(kWindowS * rate_hz));
+  std::vector<std::size_t> crossings;
+  for (std::size_t k = 1; k < ref.size(); ++k) {
+    if ((ref[k - 1] < 0.0) != (ref[k] < 0.0)) {
+      crossings.push_back(std::abs(ref[k - 1]) < std::abs(ref[k]) ? k - 1 : k);
+    }
+  }
+  for (std::size_t c : crossings) {
+    if (c >= half && c + half < ref.size()) minima.push_back(c);
+  }
+  // Peaks: the largest |ref| between consecutive crossings (the first from the release).
+  std::size_t begin = 0;
+  for (std::size_t c : crossings) {
+    std::size_t best = begin;
+    for (std::size_t k = begin; k < c; ++k) {
+      if (std::abs(ref[k]) > std::abs(ref[best])) best = k;
+    }
+    if (best >= half && best + half < ref.size()) maxima.push_back(best);
+    begin = c;
+  }
+}
+
+void accumulate(const Series& s, double rate_hz, std::array<Accumulator, 3>& acc) {
+  std::vector<std::size_t> minima;
+  std::vector<std::size_t> maxima;
+  find_extrema(s.reference, rate_hz, minima, maxima);
+  const auto half = static_cast<std::size_t>(std::llround(kWindowS * rate_hz));
+  for (int e = 0; e < 3; ++e) {
+    Accumulator& a = acc[static_cast<std::size_t>(e)];
+    const std::vector<double>& w = s.omega[e];
+    double seed_min_sq = 0.0;
+    long seed_min_n = 0;
+    for (std::size_t m : minima) {
+      for (std::size_t k = m - half; k <= m + half; ++k) {
+        const double err = (w[k] - s.reference[k]) * kRadToDeg;
+        seed_min_sq += err * err;
+        ++seed_min_n;
+      }
+    }
+    a.min_sq += seed_min_sq;
+    a.min_n += seed_min_n;
+    a.worst_seed_min =
+        std::max(a.worst_seed_min, std::sqrt(seed_min_sq / std::max(seed_min_n, 1L)));
+    for (std::size_t m : maxima) {
+      for (std::size_t k = m - half; k <= m + half; ++k) {
+        const double err = (w[k] - s.reference[k]) * kRadToDeg;
+        a.max_sq += err * err;
+        ++a.max_n;
+      }
+    }
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      const double err = w[k] - s.reference[k];
+      a.run_sq += err * err * kRadToDeg * kRadToDeg;
+      ++a.run_n;
+      const double sigma = s.sigma[e][k];
+      if (std::abs(err) <= 2.0 * sigma) ++a.within_2sigma;
+      if (std::abs(w[k]) > 3.0 * sigma && w[k] * s.reference[k] < 0.0) ++a.sign_errors;
+    }
+  }
+}
+
+}  // namespace
+
+/// Writes one run as CSV (t, truth, reference, then omega and sigma per estimator).
+int write_trace(const char* path, double rate, double baseline, double release,
+                std::uint64_t seed) {
+  const Series s = run_once(rate, baseline, release, seed);
+  std::FILE* f = std::fopen(path, "w");
+  if (f == nullptr) {
+    std::fprintf(stderr, "cannot write %s: %s\n", path, std::strerror(errno));
+    return 1;
+  }
+  std::fprintf(f,
+               "t,truth,reference,fused,fused_sigma,centripetal,centripetal_sigma,tangential,"
+               "tangential_sigma\n");
+  for (std::size_t k = 0; k < s.reference.size(); ++k) {
+    std::fprintf(f, "%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", static_cast<double>(k) / rate,
+                 s.truth[k], s.reference[k], s.omega[0][k], s.sigma[0][k], s.omega[1][k],
+                 s.sigma[1][k], s.omega[2][k], s.sigma[2][k]);
+  }
+  std::fclose(f);
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  if (argc == 7 && std::strcmp(argv[1], "--trace") == 0) {
+    return write_trace(argv[2], std::atof(argv[3]), std::atof(argv[4]), std::atof(argv[5]),
+                       std::strtoull(argv[6], nullptr, 10));
+  }
+  int seeds = 5;
+  std::uint64_t first_seed = 1;
+  bool markdown = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) {
+      seeds = std::max(1, std::atoi(argv[++i]));
+    } else if (std::strcmp(argv[i], "--first-seed") == 0 && i + 1 < argc) {
+      first_seed = std::strtoull(argv[++i], nullptr, 10);
+    } else if (std::strcmp(argv[i], "--markdown") == 0) {
+      markdown = true;
+    } else {
+      std::fprintf(stderr,
+                   "usage: %s [--seeds N] [--first-seed S] [--markdown]\n"
+                   "       %s --trace FILE.csv RATE_HZ BASELINE_M RELEASE_DEG SEED\n"
+                   "  --seeds N       error/noise draws pooled per cell (default 5)\n"
+                   "  --first-seed S  first seed (default 1); seeds are S .. S+N-1\n"
+                   "  --markdown      print the table as Markdown\n"
+                   "  --trace         write one run's time series as CSV instead\n",
+                   argv[0], argv[0]);
+      return 2;
+    }
+  }
+
+  const auto started = std::chrono::steady_clock::now();
+  const char* sep = markdown ? " | " : "  ";
+  std::printf(
+      "%sAccuracy against the article's Table 1 (deg/s), %d seeds (%llu..%llu) pooled per cell\n",
+      markdown ? "" : "", seeds, static_cast<unsigned long long>(first_seed),
+      static_cast<unsigned long long>(first_seed + static_cast<std::uint64_t>(seeds) - 1));
+  std::printf(
+      "Errors: RMS against the true rate through the same Bessel filter (order 4, 10 Hz).\n"
+      "min/max: +-25 ms around |omega| minima/peaks; run: whole 10 s run; "
+      "sign: samples with |omega| > 3 sigma of the wrong sign; cov: fused |err| <= 2 sigma.\n\n");
+  if (markdown) {
+    std::printf(
+        "| rate | D m | rel. | peak | article min | article max | fused min | fused max | fused "
+        "run "
+        "| fused worst-seed min | cov 2σ | centr. min | centr. max | centr. run | tang. min | "
+        "tang. max | tang. run | sign f/c/t | targets |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  } else {
+    std::printf(
+        "%5s %6s %4s %6s | %7s %7s | %6s %6s %6s %6s %5s | %6s %6s %6s | %6s %6s %7s | %-9s | %s\n",
+        "rate", "D m", "rel", "peak", "art.min", "art.max", "f.min", "f.max", "f.run", "f.wmin",
+        "cov", "c.min", "c.max", "c.run", "t.min", "t.max", "t.run", "sign f/c/t",
+        "targets (1 kHz)");
+  }
+  bool all_met = true;
+  for (double rate : {100.0, 1000.0}) {
+    for (int di = 0; di < 3; ++di) {
+      for (int ri = 0; ri < 3; ++ri) {
+        const double baseline = omega::sim::kArticleBaselines[static_cast<std::size_t>(di)];
+        const double release = omega::sim::kArticleReleaseAnglesDeg[static_cast<std::size_t>(ri)];
+        std::array<Accumulator, 3> acc{};
+        double peak = 0.0;
+        for (int s = 0; s < seeds; ++s) {
+          const Series series =
+              run_once(rate, baseline, release, first_seed + static_cast<std::uint64_t>(s));
+          peak = std::max(peak, series.peak);
+          accumulate(series, rate, acc);
+        }
+        const ArticleCell& art = kArticle[di][ri];
+        std::string verdict = "-";
+        if (rate == 1000.0) {
+          const bool min_ok = acc[0].min_rms() * 2.0 <= art.min_rate_error;
+          const bool run_ok = acc[0].run_rms() <= 1.0;
+          const bool sign_ok = acc[0].sign_errors == 0;
+          verdict = std::string(min_ok ? "min ok" : "MIN MISS") + "," +
+                    (run_ok ? "run ok" : "RUN MISS") + "," + (sign_ok ? "sign ok" : "SIGN MISS");
+          all_met = all_met && min_ok && run_ok && sign_ok;
+        }
+        const char* fmt =
+            markdown
+                ? "| %.0f Hz | %.3f | %.0f° | %.1f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | "
+                  "%.1f %% | "
+                  "%.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %ld/%ld/%ld | %s |\n"
+                : "%5.0f %6.3f %4.0f %6.1f | %7.3f %7.3f | %6.3f %6.3f %6.3f %6.3f %4.1f%% | %6.3f "
+                  "%6.3f %6.3f | %6.3f %6.3f %7.2f | %ld/%ld/%ld | %s\n";
+        std::printf(fmt, rate, baseline, release, peak * kRadToDeg, art.min_rate_error,
+                    art.max_rate_error, acc[0].min_rms(), acc[0].max_rms(), acc[0].run_rms(),
+                    acc[0].worst_seed_min, 100.0 * acc[0].coverage(), acc[1].min_rms(),
+                    acc[1].max_rms(), acc[1].run_rms(), acc[2].min_rms(), acc[2].max_rms(),
+                    acc[2].run_rms(), acc[0].sign_errors, acc[1].sign_errors, acc[2].sign_errors,
+                    verdict.c_str());
+      }
+    }
+  }
+  (void)sep;
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  std::printf("\nAll 1 kHz targets met: %s. Elapsed %.1f s.\n", all_met ? "yes" : "no", elapsed);
+  return 0;
+}

@@ -1,0 +1,739 @@
+// The fused estimator: an extended Kalman filter in the baseline frame, with
+// the measured alpha as its input and the centripetal component as its
+// measurement. The model is described in include/omega/estimators.hpp.
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "omega/estimators.hpp"
+
+namespace omega {
+namespace {
+
+/// Regressor of one error row: [a1 / g (frame axes); y; 1].
+constexpr int kRow = 7;
+using Row = Eigen::Matrix<double, kRow, 1>;
+
+// Rate component j (0: about e2, 1: about e3) is driven by
+// alpha_j = kAlphaSign[j] * (y[kAlphaChannel[j]] - Gt_row * u): see kinematics.hpp,
+// alpha2 = -y3 and alpha3 = +y2 when the rate about the baseline is zero.
+constexpr std::array<double, 2> kAlphaSign = {-1.0, 1.0};
+constexpr std::array<int, 2> kAlphaChannel = {2, 1};
+
+/// The EKF proper. State: R rate components, then the rows of Gt (4 each):
+/// the centripetal row, then one alpha row per rate component.
+template <int R>
+class RateEkf {
+ public:
+  static constexpr int kN = R + kRow * (1 + R);
+  static constexpr int kCentripetalRow = R;
+  static constexpr int alpha_row(int j) { return R + kRow + kRow * j; }
+  using State = Eigen::Matrix<double, kN, 1>;
+  using Cov = Eigen::Matrix<double, kN, kN>;
+  using Rates = Eigen::Matrix<double, R, 1>;
+  using RateCov = Eigen::Matrix<double, R, R>;
+
+  RateEkf() {
+    // Gauss-Hermite nodes and weights for N(0, 1) (Golub-Welsch: eigenvalues
+    // of the Jacobi matrix of the probabilists' Hermite polynomials; weight =
+    // squared first eigenvector component), then their R-fold product.
+    Eigen::Matrix<double, kNodesPerAxis, kNodesPerAxis> jacobi;
+    jacobi.setZero();
+    for (int k = 1; k < kNodesPerAxis; ++k) {
+      jacobi(k, k - 1) = jacobi(k - 1, k) = std::sqrt(static_cast<double>(k));
+    }
+    const Eigen::SelfAdjointEigenSolver<decltype(jacobi)> eig(jacobi);
+    std::array<double, kNodesPerAxis> node{};
+    std::array<double, kNodesPerAxis> weight{};
+    for (int k = 0; k < kNodesPerAxis; ++k) {
+      node[static_cast<std::size_t>(k)] = eig.eigenvalues()(k);
+      const double v = eig.eigenvectors()(0, k);
+      weight[static_cast<std::size_t>(k)] = v * v;
+    }
+    for (int i = 0; i < kNodes; ++i) {
+      int rest = i;
+      double w = 1.0;
+      for (int j = 0; j < R; ++j) {
+        const auto k = static_cast<std::size_t>(rest % kNodesPerAxis);
+        rest /= kNodesPerAxis;
+        xi_[static_cast<std::size_t>(i)](j) = node[k];
+        w *= weight[k];
+      }
+      log_weight_[static_cast<std::size_t>(i)] = std::log(w);
+    }
+  }
+
+  /// y channel (0: along d, 1: e2, 2: e3) of state row `row` (0: the
+  /// centripetal row, 1 + j: the alpha row of rate component j).
+  static constexpr int channel_of_row(int row) { return row == 0 ? 0 : kAlphaChannel[row - 1]; }
+  static constexpr int kErrorRows = 1 + R;
+
+  /// Prior variance and random-walk intensity (per second) of one Gt row.
+  void set_row_model(int row, const Row& prior_variance, const Row& walk_per_s) {
+    const int base = R + kRow * row;
+    prior_.template segment<kRow>(base) = prior_variance;
+    walk_.template segment<kRow>(base) = walk_per_s;
+  }
+
+  void start(const Rates& rates, const RateCov& rate_cov) {
+    x_.setZero();
+    x_.template head<R>() = rates;
+    P_.setZero();
+    P_.template topLeftCorner<R, R>() = rate_cov;
+    for (int i = R; i < kN; ++i) P_(i, i) = prior_(i);
+  }
+
+  [[nodiscard]] Rates alpha(const Vec3& y, const Row& u, double omega_parallel) const {
+    Rates a;
+    for (int j = 0; j < R; ++j) {
+      a(j) = kAlphaSign[j] * (y(kAlphaChannel[j]) - x_.template segment<kRow>(alpha_row(j)).dot(u));
+    }
+    if constexpr (R == 2) {
+      // alpha2 = -y3 + w_par w3, alpha3 = y2 - w_par w2 (kinematics.hpp).
+      a(0) += omega_parallel * x_(1);
+      a(1) -= omega_parallel * x_(0);
+    }
+    return a;
+  }
+
+  /// omega += dt * alpha(y_mid, u_mid); P = F P F' + Q, exploiting that F
+  /// differs from the identity only in its first R rows.
+  void predict(double dt, const Vec3& y_mid, const Row& u_mid, double omega_parallel,
+               double rate_noise_psd, double extra_rate_variance) {
+    const Rates a = alpha(y_mid, u_mid, omega_parallel);
+    Eigen::Matrix<double, R, kN> B = Eigen::Matrix<double, R, kN>::Zero();
+    for (int j = 0; j < R; ++j) {
+      B.template block<1, kRow>(j, alpha_row(j)) = -kAlphaSign[j] * dt * u_mid.transpose();
+    }
+    if constexpr (R == 2) {
+      B(0, 1) = dt * omega_parallel;
+      B(1, 0) = -dt * omega_parallel;
+    }
+    x_.template head<R>() += dt * a;
+    Cov FP = P_;
+    FP.template topRows<R>() += B * P_;
+    P_ = FP;
+    P_.template leftCols<R>() += FP * B.transpose();
+    for (int j = 0; j < R; ++j) P_(j, j) += rate_noise_psd * dt + extra_rate_variance;
+    // The random walk is capped at four times the prior variance: directions
+    // the motion never excites would otherwise grow without bound.
+    for (int i = R; i < kN; ++i) {
+      if (P_(i, i) < 4.0 * prior_(i)) P_(i, i) += walk_(i) * dt;
+    }
+  }
+
+  /// y1 = -|w|^2 + Gt_1 u + v, var(v) = r. Far from omega = 0 (|w| > 4
+  /// sigma) the quadratic is nearly linear over the prior and the EKF update
+  /// is used, with the exact Gaussian mean and variance of the quadratic term.
+  /// Near zero its slope -2w vanishes, and a linearised update would never
+  /// learn from y1 that the rate is small; there the posterior moments of
+  /// (w, Gt_1 u) are computed by Gauss-Hermite quadrature and carried to the
+  /// whole state through its correlations (a partitioned Gaussian update).
+  void update_centripetal(double y1, const Row& u, double r) {
+    const RateCov Pww = P_.template topLeftCorner<R, R>();
+    if (x_.template head<R>().squaredNorm() > 16.0 * Pww.trace()) {
+      update_linearised(y1, u, r);
+    } else {
+      update_moment_matched(y1, u, r);
+    }
+  }
+
+  /// Scalar linear measurement y = h x + v, var(v) = r.
+  void update_linear(const State& h, double y, double r) {
+    const State PHt = P_ * h;
+    const double s = h.dot(PHt) + r;
+    const State K = PHt / s;
+    x_ += K * (y - h.dot(x_));
+    P_ -= K * PHt.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+  }
+
+  /// At rest: every rate component is 0 (variance r_rate) and each alpha
+  /// channel reads only its error, y_c = Gt_c u (variance r_alpha).
+  void update_at_rest(const Vec3& y, const Row& u, double r_rate, double r_alpha) {
+    for (int j = 0; j < R; ++j) {
+      State h = State::Zero();
+      h(j) = 1.0;
+      update_linear(h, 0.0, r_rate);
+    }
+    for (int j = 0; j < R; ++j) {
+      State h = State::Zero();
+      h.template segment<kRow>(alpha_row(j)) = u;
+      update_linear(h, y(kAlphaChannel[j]), r_alpha);
+    }
+  }
+
+  void update_linearised(double y1, const Row& u, double r) {
+    State h = State::Zero();
+    h.template head<R>() = -2.0 * x_.template head<R>();
+    h.template segment<kRow>(kCentripetalRow) = u;
+    const RateCov Pww = P_.template topLeftCorner<R, R>();
+    const double predicted = -x_.template head<R>().squaredNorm() - Pww.trace() +
+                             x_.template segment<kRow>(kCentripetalRow).dot(u);
+    const State PHt = P_ * h;
+    const double s = h.dot(PHt) + r + 2.0 * (Pww * Pww).trace();
+    const State K = PHt / s;
+    x_ += K * (y1 - predicted);
+    P_ -= K * PHt.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+  }
+
+  void update_moment_matched(double y1, const Row& u, double r) {
+    constexpr int kZ = R + 1;  // z = (w, g), g = Gt_1 u
+    using Z = Eigen::Matrix<double, kZ, 1>;
+    using ZZ = Eigen::Matrix<double, kZ, kZ>;
+    using PZ = Eigen::Matrix<double, kN, kZ>;
+    PZ PT;
+    PT.template leftCols<R>() = P_.template leftCols<R>();
+    PT.col(R) = P_.template middleCols<kRow>(kCentripetalRow) * u;
+    ZZ Szz;
+    for (int j = 0; j < kZ; ++j) {
+      Szz.template block<R, 1>(0, j) = PT.col(j).template head<R>();
+      Szz(R, j) = PT.col(j).template segment<kRow>(kCentripetalRow).dot(u);
+    }
+    Szz = 0.5 * (Szz + Szz.transpose()).eval();
+    Z mz;
+    mz.template head<R>() = x_.template head<R>();
+    mz(R) = x_.template segment<kRow>(kCentripetalRow).dot(u);
+
+    const RateCov Sww = Szz.template topLeftCorner<R, R>();
+    const Rates Swg = Szz.template block<R, 1>(0, R);
+    const Eigen::LLT<RateCov> chol(Sww);
+    const RateCov L = chol.matrixL();
+    const Rates regress = chol.solve(Swg);  // E[g | w] = mg + regress . (w - mw)
+    const double s2 = std::max(Szz(R, R) - Swg.dot(regress), 1e-300);
+    const double total = s2 + r;
+    const double gain = s2 / total;
+
+    std::array<double, kNodes> log_post{};
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < static_cast<std::size_t>(kNodes); ++i) {
+      const Rates dw = L * xi_[i];
+      const Rates w = mz.template head<R>() + dw;
+      const double e = y1 + w.squaredNorm() - (mz(R) + regress.dot(dw));
+      log_post[i] = log_weight_[i] - e * e / (2.0 * total);
+      best = std::max(best, log_post[i]);
+    }
+    double norm = 0.0;
+    Z mean = Z::Zero();
+    ZZ second = ZZ::Zero();
+    for (std::size_t i = 0; i < static_cast<std::size_t>(kNodes); ++i) {
+      const double p = std::exp(log_post[i] - best);
+      const Rates dw = L * xi_[i];
+      Z z;
+      z.template head<R>() = mz.template head<R>() + dw;
+      const double a = mz(R) + regress.dot(dw);
+      z(R) = a + gain * (y1 + z.template head<R>().squaredNorm() - a);
+      norm += p;
+      mean += p * z;
+      second += p * z * z.transpose();
+    }
+    mean /= norm;
+    ZZ post = second / norm - mean * mean.transpose();
+    post(R, R) += s2 * r / total;  // g's own variance given w and y1
+
+    const ZZ A = Szz.ldlt().solve(ZZ::Identity());
+    const PZ K = PT * A;
+    x_ += K * (mean - mz);
+    P_ -= K * (Szz - post) * K.transpose();
+    P_ = 0.5 * (P_ + P_.transpose()).eval();
+  }
+
+  [[nodiscard]] Rates rates() const { return x_.template head<R>(); }
+  [[nodiscard]] RateCov rate_cov() const { return P_.template topLeftCorner<R, R>(); }
+  /// Gt row for y channel c (0: along d, 1: e2, 2: e3); false if not estimated.
+  [[nodiscard]] bool row(int channel, Row& out) const {
+    if (channel == 0) {
+      out = x_.template segment<kRow>(kCentripetalRow);
+      return true;
+    }
+    for (int j = 0; j < R; ++j) {
+      if (kAlphaChannel[j] == channel) {
+        out = x_.template segment<kRow>(alpha_row(j));
+        return true;
+      }
+    }
+    return false;
+  }
+
+ private:
+  static constexpr int kNodesPerAxis = R == 1 ? 20 : 8;
+  static constexpr int kNodes = R == 1 ? kNodesPerAxis : kNodesPerAxis * kNodesPerAxis;
+
+  State x_ = State::Zero();
+  Cov P_ = Cov::Zero();
+  State prior_ = State::Zero();
+  State walk_ = State::Zero();
+  std::array<Rates, kNodes> xi_{};  ///< standard-normal quadrature nodes
+  std::array<double, kNodes> log_weight_{};
+};
+
+}  // namespace
+
+class FusedEstimator::Impl {
+ public:
+  virtual ~Impl() = default;
+  virtual Estimate update(const EstimatorInput& input) noexcept = 0;
+  virtual void reset() noexcept = 0;
+  /// Gt * [a1 / g; 0; 1] * |d| per frame channel, m/s^2 (NaN if not estimated).
+  virtual Vec3 differential_error_frame(const Vec3& accel1) const noexcept = 0;
+  virtual bool tracking() const noexcept = 0;
+};
+
+namespace {
+
+template <int R>
+class FusedCore final : public FusedEstimator::Impl {
+ public:
+  using Ekf = RateEkf<R>;
+  using Rates = typename Ekf::Rates;
+  using RateCov = typename Ekf::RateCov;
+
+  FusedCore(const EstimatorContext& context, const FusedConfig& config)
+      : context_(context), config_(config), noise_(differential_noise(context)) {
+    // Columns: a1 along (d_hat, e2, e3) in g (the differential scale and
+    // misalignment E2 - E1 acting on the common specific force), y (sensor
+    // 2's own scale and misalignment acting on the difference itself), the
+    // bias. The frame is treated like the sensor axes: the entry of each row
+    // in its own channel's column is a scale error, the others misalignments.
+    const AccelErrorModel& e = context_.errors;
+    const double drift_g = noise_.scale_drift_per_g_rts * noise_.scale_drift_per_g_rts;
+    const double drift = e.scale_drift_rts * e.scale_drift_rts;
+    for (int row = 0; row < Ekf::kErrorRows; ++row) {
+      const int c = Ekf::channel_of_row(row);
+      Row prior;
+      Row walk;
+      for (int k = 0; k < 3; ++k) {
+        const double per_g = k == c ? noise_.scale_sigma_per_g : noise_.misalignment_sigma_per_g;
+        const double own = k == c ? e.scale_sigma : e.misalignment_sigma_rad;
+        prior(k) = per_g * per_g;
+        prior(3 + k) = own * own;
+        walk(k) = drift_g;
+        walk(3 + k) = drift;
+      }
+      prior(6) = noise_.bias_sigma * noise_.bias_sigma;
+      walk(6) = noise_.bias_drift_rts * noise_.bias_drift_rts;
+      ekf_.set_row_model(row, prior, walk);
+    }
+    reset();
+  }
+
+  void reset() noexcept override {
+    phase_ = Phase::kStart;
+    has_previous_ = false;
+    coast_s_ = 0.0;
+    samples_to_update_ = 0;
+    still_ = Stillness{};
+  }
+
+  bool tracking() const noexcept override { return phase_ == Phase::kTrack; }
+
+  Vec3 differential_error_frame(const Vec3& accel1) const noexcept override {
+    const Row u = regressor(context_.frame.to_frame(accel1), Vec3::Zero());
+    Vec3 out;
+    for (int c = 0; c < 3; ++c) {
+      Row row;
+      out(c) = ekf_.row(c, row) ? row.dot(u) * context_.frame.length_m
+                                : std::numeric_limits<double>::quiet_NaN();
+    }
+    return out;
+  }
+
+  Estimate update(const EstimatorInput& input) noexcept override {
+    const BaselineFrame& frame = context_.frame;
+    const Vec3 y = normalized_difference(input.accel2_mps2 - input.accel1_mps2, frame);
+    const Row u = regressor(frame.to_frame(input.accel1_mps2), y);
+    const double dt = has_previous_ ? input.dt_s : 0.0;
+    const double omega_parallel =
+        (R == 2 && config_.remove_cross_terms_with_gyro && input.omega_parallel_radps)
+            ? *input.omega_parallel_radps
+            : 0.0;
+    const double y1_sigma_total =
+        std::sqrt(noise_.filtered_variance + systematic_variance(input.accel1_mps2));
+
+    if (phase_ == Phase::kStart && !input.saturated) {
+      begin(y, y1_sigma_total);
+    } else if (phase_ == Phase::kAcquire && !input.saturated) {
+      acquire(y, dt, y1_sigma_total);
+    } else if (phase_ == Phase::kTrack) {
+      track(input, y, u, dt, omega_parallel);
+    }
+    if (!input.saturated) {
+      y_previous_ = y;
+      u_previous_ = u;
+      has_previous_ = true;
+    }
+    return output(input, y, u, omega_parallel, y1_sigma_total);
+  }
+
+ private:
+  enum class Phase : std::uint8_t { kStart, kAcquire, kTrack };
+
+  static Row regressor(const Vec3& accel1_frame, const Vec3& y) {
+    Row u;
+    u << accel1_frame / kStandardGravity, y, 1.0;
+    return u;
+  }
+
+  double systematic_variance(const Vec3& accel1) const {
+    const double a_g = accel1.norm() / kStandardGravity;
+    const double per_g2 = noise_.scale_sigma_per_g * noise_.scale_sigma_per_g +
+                          2.0 * noise_.misalignment_sigma_per_g * noise_.misalignment_sigma_per_g;
+    return noise_.bias_sigma * noise_.bias_sigma + per_g2 * a_g * a_g;
+  }
+
+  /// The rate below which the centripetal signal cannot be told from its own
+  /// noise and calibration residuals.
+  static double rest_rate(double y1_sigma_total) { return std::sqrt(3.0 * y1_sigma_total); }
+
+  Rates raw_alpha(const Vec3& y) const {
+    Rates a;
+    for (int j = 0; j < R; ++j) a(j) = kAlphaSign[j] * y(kAlphaChannel[j]);
+    return a;
+  }
+
+  void begin(const Vec3& y, double y1_sigma_total) {
+    const double squared = -y(0);
+    if (squared < rest_rate(y1_sigma_total) * rest_rate(y1_sigma_total)) {
+      // Compatible with rest: start there, as a gyro is started at rest.
+      const double s0 = config_.initial_rate_sigma_radps;
+      ekf_.start(Rates::Zero(), RateCov::Identity() * s0 * s0);
+      phase_ = Phase::kTrack;
+      return;
+    }
+    phase_ = Phase::kAcquire;
+    acq_ = Acquisition{};
+    acq_.m0 = squared;
+    acq_.alpha_previous = raw_alpha(y);
+  }
+
+  /// Finds omega(0) from |omega0 + I(t)|^2 = m(t): linear least squares in
+  /// omega0 for m(t) - m0 - |I|^2 = 2 omega0 . I(t). The constant part of the
+  /// centripetal error cancels in m(t) - m0.
+  void acquire(const Vec3& y, double dt, double y1_sigma_total) {
+    const double squared = -y(0);
+    const double rest = rest_rate(y1_sigma_total);
+    if (squared < rest * rest) {
+      // Near zero rate the sign hardly matters: start there, uncertain.
+      const double var = std::max(squared, 0.0) + y1_sigma_total;
+      ekf_.start(Rates::Zero(), RateCov::Identity() * var);
+      phase_ = Phase::kTrack;
+      return;
+    }
+    const Rates a = raw_alpha(y);
+    acq_.integral += 0.5 * (a + acq_.alpha_previous) * dt;
+    acq_.alpha_previous = a;
+    acq_.elapsed_s += dt;
+    const double residual = squared - acq_.m0 - acq_.integral.squaredNorm();
+    acq_.normal += acq_.integral * acq_.integral.transpose();
+    acq_.rhs += residual * acq_.integral;
+    acq_.excursion = std::max(acq_.excursion, acq_.integral.norm());
+
+    const double rho0 = std::sqrt(acq_.m0);
+    const double rho = std::sqrt(squared);
+    const double integral_sigma = std::sqrt(systematic_variance_nominal()) * acq_.elapsed_s +
+                                  std::sqrt(noise_.psd * acq_.elapsed_s);
+    const double magnitude_sigma = y1_sigma_total / (2.0 * std::min(rho0, rho));
+    const bool excited =
+        acq_.excursion > std::max(0.3 * rho0, 6.0 * integral_sigma + 3.0 * magnitude_sigma);
+    if (excited) {
+      Rates omega0;
+      if (solve_initial_rate(magnitude_sigma, omega0)) {
+        Rates now = omega0 + acq_.integral;
+        if (now.norm() > 0.0) now *= rho / now.norm();  // the magnitude is measured directly
+        const double var = magnitude_sigma * magnitude_sigma + integral_sigma * integral_sigma +
+                           config_.initial_rate_sigma_radps * config_.initial_rate_sigma_radps;
+        ekf_.start(now, RateCov::Identity() * var);
+        phase_ = Phase::kTrack;
+        return;
+      }
+    }
+    if (acq_.elapsed_s > kAcquireRestartS) {
+      // A steady spin never decides; restart so old integrals do not pile up.
+      const Rates keep = a;
+      acq_ = Acquisition{};
+      acq_.m0 = squared;
+      acq_.alpha_previous = keep;
+    }
+  }
+
+  bool solve_initial_rate(double magnitude_sigma, Rates& omega0) const {
+    if constexpr (R == 1) {
+      if (acq_.normal(0, 0) <= 0.0) return false;
+      omega0(0) = acq_.rhs(0) / (2.0 * acq_.normal(0, 0));
+      if (std::abs(omega0(0)) < 0.5 * std::sqrt(acq_.m0)) return false;  // not yet decisive
+      omega0(0) = omega0(0) > 0.0 ? std::sqrt(acq_.m0) : -std::sqrt(acq_.m0);
+      return true;
+    } else {
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(acq_.normal);
+      const Eigen::Vector2d lambda = eig.eigenvalues();  // ascending
+      const Eigen::Matrix2d v = eig.eigenvectors();
+      if (lambda(1) <= 0.0) return false;
+      const double c1 = v.col(1).dot(acq_.rhs) / (2.0 * lambda(1));
+      double c2 = 0.0;
+      if (lambda(0) > 0.1 * lambda(1)) {
+        c2 = v.col(0).dot(acq_.rhs) / (2.0 * lambda(0));
+      } else {
+        const double rest2 = acq_.m0 - c1 * c1;
+        // The unexcited component is known only in magnitude; wait unless it is small.
+        if (rest2 > 9.0 * magnitude_sigma * magnitude_sigma) return false;
+      }
+      omega0 = c1 * v.col(1) + c2 * v.col(0);
+      if (omega0.norm() < 0.5 * std::sqrt(acq_.m0)) return false;
+      omega0 *= std::sqrt(acq_.m0) / omega0.norm();
+      return true;
+    }
+  }
+
+  double systematic_variance_nominal() const {
+    return systematic_variance(Vec3(kStandardGravity, 0.0, 0.0));
+  }
+
+  void track(const EstimatorInput& input, const Vec3& y, const Row& u, double dt,
+             double omega_parallel) {
+    const double nominal_dt = 1.0 / context_.sample_rate_hz;
+    const double jerk = config_.coast_jerk_sigma_radps3;
+    double extra = 0.0;
+    if (input.saturated) {
+      // Hold the last good alpha; its error grows like jerk * T^2 / 2.
+      const double before = 0.5 * jerk * coast_s_ * coast_s_;
+      coast_s_ += dt;
+      const double after = 0.5 * jerk * coast_s_ * coast_s_;
+      extra = after * after - before * before;
+      ekf_.predict(dt, y_previous_, u_previous_, omega_parallel, noise_.psd, extra);
+      return;
+    }
+    coast_s_ = 0.0;
+    const bool at_rest = config_.zero_rate_at_rest && observe_stillness(y, u, input.accel1_mps2);
+    if (dt > 1.5 * nominal_dt) {
+      const double gap = dt - nominal_dt;  // alpha interpolated across missed ticks
+      const double err = 0.5 * jerk * gap * gap;
+      extra = err * err;
+    }
+    if (dt > 0.0) {
+      const Vec3 y_mid = 0.5 * (y + y_previous_);
+      const Row u_mid = 0.5 * (u + u_previous_);
+      ekf_.predict(dt, y_mid, u_mid, omega_parallel, noise_.psd + config_.rate_model_noise, extra);
+    }
+    if (at_rest) {
+      const double r_rate = config_.rest_rate_sigma_radps * config_.rest_rate_sigma_radps;
+      ekf_.update_at_rest(still_.reference_y, still_.reference_u, r_rate, noise_.filtered_variance);
+    }
+    // The low-passed noise is correlated over correlation_samples: updating
+    // once per that span, with the filtered variance, uses each independent
+    // piece of noise once (updating every sample with R = S / dt would be
+    // right for a linear filter, but not for the quadratic update near zero,
+    // which correlated excursions would push towards a spurious rate).
+    if (--samples_to_update_ <= 0) {
+      samples_to_update_ = noise_.correlation_samples;
+      const double lowpass_excess =
+          context_.filter_time_variance_s2 * ekf_.alpha(y, u, omega_parallel).squaredNorm();
+      ekf_.update_centripetal(y(0) + lowpass_excess, u, noise_.filtered_variance);
+    }
+  }
+
+  /// Block-wise stillness test. A block (still_block_s) is still when every
+  /// channel of y and of a1 stays within a band of kStillRange filtered-noise
+  /// sigmas and the centripetal signal is compatible with rest; the body is
+  /// at rest once still_blocks consecutive blocks are, with block means that
+  /// agree. Returns true at the end of each block that completes such a run.
+  bool observe_stillness(const Vec3& y, const Row& u, const Vec3& accel1) {
+    Stillness& st = still_;
+    if (st.count == 0) {
+      st.y_min = st.y_max = y;
+      st.a_min = st.a_max = accel1;
+      st.y_sum.setZero();
+      st.u_sum.setZero();
+    }
+    st.y_min = st.y_min.cwiseMin(y);
+    st.y_max = st.y_max.cwiseMax(y);
+    st.a_min = st.a_min.cwiseMin(accel1);
+    st.a_max = st.a_max.cwiseMax(accel1);
+    st.y_sum += y;
+    st.u_sum += u;
+    if (++st.count < block_samples()) return false;
+
+    const Vec3 y_mean = st.y_sum / st.count;
+    const Row u_mean = st.u_sum / st.count;
+    st.count = 0;
+    const double sy = std::sqrt(noise_.filtered_variance);
+    const double sa = noise_.accel_filtered_sigma;
+    const double rest =
+        rest_rate(std::sqrt(noise_.filtered_variance + systematic_variance(accel1)));
+    const bool block_still = (st.y_max - st.y_min).maxCoeff() < kStillRange * sy &&
+                             (st.a_max - st.a_min).maxCoeff() < kStillRange * sa &&
+                             -y_mean(0) < rest * rest;
+    if (!block_still) {
+      st.blocks = 0;
+      return false;
+    }
+    const bool agrees =
+        st.blocks > 0 && (y_mean - st.reference_y).cwiseAbs().maxCoeff() < kStillShift * sy &&
+        ((u_mean - st.reference_u).template head<3>() * kStandardGravity).cwiseAbs().maxCoeff() <
+            kStillShift * sa;
+    if (!agrees) {
+      st.blocks = 1;
+      st.reference_y = y_mean;
+      st.reference_u = u_mean;
+      return false;
+    }
+    ++st.blocks;
+    return st.blocks >= config_.still_blocks;
+  }
+
+  int block_samples() const {
+    return std::max(2,
+                    static_cast<int>(std::lround(config_.still_block_s * context_.sample_rate_hz)));
+  }
+
+  Estimate output(const EstimatorInput& input, const Vec3& y, const Row& u, double omega_parallel,
+                  double y1_sigma_total) const {
+    const BaselineFrame& frame = context_.frame;
+    Estimate est;
+    if (input.saturated) est.flags |= kEstSaturatedInput;
+    if (phase_ != Phase::kTrack) {
+      const double magnitude = std::sqrt(std::max(-y(0), 0.0));
+      est.omega = magnitude;
+      est.omega_perp = magnitude * frame.e2;
+      // Sign (and in kGeneral direction) unknown: sigma covers both signs.
+      est.sigma = std::max(magnitude, rest_rate(y1_sigma_total));
+      const Vec3 alpha_frame(0.0, -y(2), y(1));
+      est.alpha_perp = frame.to_body(alpha_frame);
+      est.alpha = alpha_frame(1);
+      est.flags |= kEstNotConverged;
+    } else {
+      const Rates w = ekf_.rates();
+      const RateCov P = ekf_.rate_cov();
+      const Rates a = input.saturated ? ekf_.alpha(y_previous_, u_previous_, omega_parallel)
+                                      : ekf_.alpha(y, u, omega_parallel);
+      Vec3 w_frame = Vec3::Zero();
+      Vec3 a_frame = Vec3::Zero();
+      w_frame.template segment<R>(1) = w;
+      a_frame.template segment<R>(1) = a;
+      est.omega_perp = frame.to_body(w_frame);
+      est.omega = signed_rate_about_axis(est.omega_perp, frame);
+      est.alpha_perp = frame.to_body(a_frame);
+      est.alpha = a_frame(1);
+      if constexpr (R == 1) {
+        est.sigma = std::sqrt(P(0, 0));
+      } else {
+        // sigma of the signed magnitude: along the rate's own direction.
+        const Eigen::Vector2d n =
+            w.norm() > 0.0 ? Eigen::Vector2d(w / w.norm()) : Eigen::Vector2d::UnitX();
+        est.sigma = std::sqrt(n.dot(P * n));
+      }
+      if (est.sigma > config_.converged_sigma_radps) est.flags |= kEstNotConverged;
+    }
+    if (input.omega_parallel_radps &&
+        std::abs(*input.omega_parallel_radps) * est.omega_perp.norm() >
+            context_.cross_term_flag_radps2) {
+      est.flags |= kEstParallelRateCrossTerms;
+    }
+    return est;
+  }
+
+  struct Stillness {
+    int count = 0;   ///< samples in the current block
+    int blocks = 0;  ///< consecutive still blocks that agree
+    Vec3 y_min = Vec3::Zero(), y_max = Vec3::Zero(), y_sum = Vec3::Zero();
+    Vec3 a_min = Vec3::Zero(), a_max = Vec3::Zero();
+    Row u_sum = Row::Zero();
+    Vec3 reference_y = Vec3::Zero();  ///< mean of the first block of the run
+    Row reference_u = Row::Zero();
+  };
+  /// Range (max - min) of a still block, and the largest shift of a block
+  /// mean from the first, in filtered-noise sigmas.
+  static constexpr double kStillRange = 6.0;
+  static constexpr double kStillShift = 3.0;
+
+  struct Acquisition {
+    double m0 = 0.0;
+    double elapsed_s = 0.0;
+    double excursion = 0.0;
+    Rates integral = Rates::Zero();
+    Rates alpha_previous = Rates::Zero();
+    RateCov normal = RateCov::Zero();
+    Rates rhs = Rates::Zero();
+  };
+  static constexpr double kAcquireRestartS = 10.0;
+
+  EstimatorContext context_;
+  FusedConfig config_;
+  DifferentialNoise noise_;
+  Ekf ekf_;
+  Phase phase_ = Phase::kStart;
+  Acquisition acq_;
+  Vec3 y_previous_ = Vec3::Zero();
+  Row u_previous_ = Row::Zero();
+  bool has_previous_ = false;
+  double coast_s_ = 0.0;
+  int samples_to_update_ = 0;
+  Stillness still_;
+};
+
+void check_positive(double value, const char* name, const char* meaning) {
+  if (!(value > 0.0) || !std::isfinite(value)) {
+    throw std::invalid_argument(std::string("fused estimator: ") + name + " = " +
+                                std::to_string(value) + " must be positive and finite (" + meaning +
+                                ")");
+  }
+}
+
+}  // namespace
+
+FusedEstimator::FusedEstimator(const EstimatorContext& context, const FusedConfig& config) {
+  check_positive(config.converged_sigma_radps, "converged_sigma_radps",
+                 "rad/s; the 1-sigma below which the rate counts as converged");
+  check_positive(config.initial_rate_sigma_radps, "initial_rate_sigma_radps",
+                 "rad/s; the 1-sigma of the rate when starting from rest");
+  check_positive(config.rest_rate_sigma_radps, "rest_rate_sigma_radps",
+                 "rad/s; the 1-sigma of the rate pinned to zero at rest");
+  check_positive(config.still_block_s, "still_block_s",
+                 "s; the block length of the stillness test, e.g. 0.1");
+  if (config.still_blocks < 1) {
+    throw std::invalid_argument(
+        "fused estimator: still_blocks = " + std::to_string(config.still_blocks) +
+        " must be at least 1 (blocks of stillness before zero-rate updates)");
+  }
+  check_positive(config.coast_jerk_sigma_radps3, "coast_jerk_sigma_radps3",
+                 "rad/s^3; how fast alpha may change while it is not measured");
+  if (!(config.rate_model_noise >= 0.0) || !std::isfinite(config.rate_model_noise)) {
+    throw std::invalid_argument(
+        "fused estimator: rate_model_noise = " + std::to_string(config.rate_model_noise) +
+        " must be zero or positive, (rad/s)^2/s");
+  }
+  if (config.rate_model == RateModel::kFixedAxis) {
+    impl_ = std::make_unique<FusedCore<1>>(context, config);
+  } else {
+    impl_ = std::make_unique<FusedCore<2>>(context, config);
+  }
+}
+
+FusedEstimator::~FusedEstimator() = default;
+FusedEstimator::FusedEstimator(FusedEstimator&&) noexcept = default;
+FusedEstimator& FusedEstimator::operator=(FusedEstimator&&) noexcept = default;
+
+Estimate FusedEstimator::update(const EstimatorInput& input) noexcept {
+  return impl_->update(input);
+}
+void FusedEstimator::reset() noexcept {
+  impl_->reset();
+}
+bool FusedEstimator::tracking() const noexcept {
+  return impl_->tracking();
+}
+
+Vec3 FusedEstimator::differential_bias_frame_mps2() const noexcept {
+  return impl_->differential_error_frame(Vec3::Zero());
+}
+
+Vec3 FusedEstimator::differential_error_frame_mps2(const Vec3& accel1_mps2) const noexcept {
+  return impl_->differential_error_frame(accel1_mps2);
+}
+
+}  // namespace omega
