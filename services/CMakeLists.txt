@@ -1,1 +1,17 @@
 # The daemon omegad and the client omegactl.
+#
+# omega_service holds everything of the daemon but main(), so tests can drive
+# the configuration, protocol, publisher and server in-process too.
+add_library(omega_service STATIC)
+target_include_directories(omega_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_sources(omega_service PRIVATE
+  omegad/byte_queue.cpp
+  omegad/config.cpp
+  omegad/listen_socket.cpp
+  omegad/logging.cpp
+  omegad/protocol.cpp
+  omegad/server.cpp)
+target_link_libraries(omega_service
+  PUBLIC omega_core omega_drivers tomlplusplus::tomlplusplus spdlog::spdlog
+         nlohmann_json::nlohmann_json PkgConfig::SYSTEMD Threads::Threads
+  PRIVATE omega_warnings)

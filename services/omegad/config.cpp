@@ -1,0 +1,602 @@
+#include "omegad/config.hpp"
+
+#include <fmt/format.h>
+
+#include <toml++/toml.h>
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <utility>
+
+namespace omega::service {
+namespace {
+
+constexpr std::size_t kMaxSocketPath = 107;  // sizeof(sockaddr_un::sun_path) - 1
+
+std::string render(const toml::node& node) {
+  std::ostringstream out;
+  if (const auto* s = node.as_string()) {
+    out << '"' << s->get() << '"';
+  } else if (node.is_table()) {
+    out << "a table";
+  } else {
+    node.visit([&out](const auto& value) { out << value; });
+  }
+  return out.str();
+}
+
+std::string_view type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a number";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+    default: return "nothing";
+  }
+}
+
+/// Levenshtein distance, to suggest the key a typo was meant to be.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string join(const std::vector<std::string_view>& names) {
+  std::string out;
+  for (const auto& name : names) {
+    if (!out.empty()) out += ", ";
+    out += name;
+  }
+  return out;
+}
+
+class Errors {
+ public:
+  explicit Errors(std::string file) : file_(std::move(file)) {}
+
+  void add(const toml::source_region& where, std::string key, std::string message) {
+    errors_.push_back(ConfigError{file_, where.begin.line, where.begin.column, std::move(key),
+                                  std::move(message)});
+  }
+  void add(std::string key, std::string message) {
+    errors_.push_back(ConfigError{file_, 0, 0, std::move(key), std::move(message)});
+  }
+  [[nodiscard]] bool empty() const { return errors_.empty(); }
+  std::vector<ConfigError> take() {
+    std::stable_sort(errors_.begin(), errors_.end(), [](const auto& a, const auto& b) {
+      return std::pair(a.line, a.column) < std::pair(b.line, b.column);
+    });
+    return std::move(errors_);
+  }
+
+ private:
+  std::string file_;
+  std::vector<ConfigError> errors_;
+};
+
+/// Reads the keys of one table, each checked against its type and range, and
+/// reports every key it was not asked for as unknown.
+class TableReader {
+ public:
+  TableReader(const toml::table* table, std::string name, Errors& errors)
+      : table_(table), name_(std::move(name)), errors_(errors) {}
+  TableReader(const TableReader&) = delete;
+  TableReader& operator=(const TableReader&) = delete;
+  ~TableReader() { report_unknown(); }
+
+  void boolean(std::string_view key, bool& out) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    if (const auto* value = node->as_boolean()) {
+      out = value->get();
+    } else {
+      wrong(*node, key, "true or false");
+    }
+  }
+
+  template <typename Int>
+  void integer(std::string_view key, Int& out, std::int64_t min, std::int64_t max,
+               std::string_view unit) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    const auto* value = node->as_integer();
+    if (value == nullptr) {
+      wrong(*node, key, fmt::format("an integer {}..{}{}", min, max, unit));
+      return;
+    }
+    if (value->get() < min || value->get() > max) {
+      wrong(*node, key, fmt::format("an integer {}..{}{}", min, max, unit));
+      return;
+    }
+    out = static_cast<Int>(value->get());
+  }
+
+  /// Accepts integers and floats. `min_open` excludes min itself.
+  void number(std::string_view key, double& out, double min, double max, std::string_view unit,
+              bool min_open = false) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    std::optional<double> value;
+    if (const auto* f = node->as_floating_point()) value = f->get();
+    if (const auto* i = node->as_integer()) value = static_cast<double>(i->get());
+    const std::string allowed =
+        fmt::format("a number {} {} and <= {}{}", min_open ? ">" : ">=", min, max, unit);
+    if (!value || !std::isfinite(*value) || *value > max || *value < min ||
+        (min_open && *value == min)) {
+      wrong(*node, key, allowed);
+      return;
+    }
+    out = *value;
+  }
+
+  void string(std::string_view key, std::string& out, bool allow_empty = true) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    const auto* value = node->as_string();
+    if (value == nullptr || (!allow_empty && value->get().empty())) {
+      wrong(*node, key, allow_empty ? "a string" : "a non-empty string");
+      return;
+    }
+    out = value->get();
+  }
+
+  template <typename E>
+  void choice(std::string_view key, E& out,
+              std::initializer_list<std::pair<std::string_view, E>> options) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    std::vector<std::string_view> names;
+    for (const auto& [name, value] : options) names.push_back(name);
+    if (const auto* text = node->as_string()) {
+      for (const auto& [name, value] : options) {
+        if (text->get() == name) {
+          out = value;
+          return;
+        }
+      }
+    }
+    wrong(*node, key, fmt::format("one of \"{}\"", fmt::join(names, "\", \"")));
+  }
+
+  void vec3(std::string_view key, Vec3& out, std::string_view unit) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    const auto* array = node->as_array();
+    Vec3 v;
+    bool ok = array != nullptr && array->size() == 3;
+    for (std::size_t i = 0; ok && i < 3; ++i) {
+      const toml::node& item = *array->get(i);
+      if (const auto* f = item.as_floating_point()) {
+        v[static_cast<Eigen::Index>(i)] = f->get();
+      } else if (const auto* n = item.as_integer()) {
+        v[static_cast<Eigen::Index>(i)] = static_cast<double>(n->get());
+      } else {
+        ok = false;
+      }
+      ok = ok && std::isfinite(v[static_cast<Eigen::Index>(i)]);
+    }
+    if (!ok) {
+      wrong(*node, key, fmt::format("an array of three numbers [x, y, z]{}", unit));
+      return;
+    }
+    out = v;
+  }
+
+  /// For keys with bespoke checks: the node, or null when absent.
+  const toml::node* raw(std::string_view key) { return find(key); }
+
+  [[nodiscard]] std::string dotted(std::string_view key) const {
+    return name_.empty() ? std::string(key) : fmt::format("{}.{}", name_, key);
+  }
+
+  void wrong(const toml::node& node, std::string_view key, std::string_view allowed) {
+    errors_.add(node.source(), dotted(key),
+                fmt::format("{} given ({}); allowed: {}", render(node), type_name(node), allowed));
+  }
+
+ private:
+  const toml::node* find(std::string_view key) {
+    known_.push_back(key);
+    if (table_ == nullptr) return nullptr;
+    return table_->get(key);
+  }
+
+  void report_unknown() {
+    if (table_ == nullptr) return;
+    for (const auto& [key, node] : *table_) {
+      const std::string_view name = key.str();
+      if (std::find(known_.begin(), known_.end(), name) != known_.end()) continue;
+      std::string_view closest;
+      std::size_t best = 3;  // suggest only near misses
+      for (const auto& candidate : known_) {
+        const std::size_t d = edit_distance(name, candidate);
+        if (d < best) {
+          best = d;
+          closest = candidate;
+        }
+      }
+      std::string message =
+          fmt::format("unknown key (value {}); known keys here: {}", render(node), join(known_));
+      if (!closest.empty()) message += fmt::format("; did you mean \"{}\"?", closest);
+      errors_.add(key.source(), dotted(name), std::move(message));
+    }
+  }
+
+  const toml::table* table_;
+  std::string name_;
+  Errors& errors_;
+  std::vector<std::string_view> known_;
+};
+
+void read_socket_mode(TableReader& reader, std::uint32_t& out) {
+  const toml::node* node = reader.raw("socket_mode");
+  if (node == nullptr) return;
+  std::optional<std::int64_t> mode;
+  if (const auto* i = node->as_integer()) mode = i->get();
+  if (const auto* s = node->as_string()) {
+    const std::string& text = s->get();
+    const bool octal =
+        !text.empty() && text.size() <= 4 &&
+        std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '7'; });
+    if (octal) mode = std::stoll(text, nullptr, 8);
+  }
+  if (!mode || *mode < 0 || *mode > 0777 || (*mode & 0002) != 0) {
+    reader.wrong(*node, "socket_mode",
+                 "an octal permission string such as \"0660\" or an integer such as 0o660, "
+                 "not world-writable (o+w would let any local user connect)");
+    return;
+  }
+  out = static_cast<std::uint32_t>(*mode);
+}
+
+void read_address(TableReader& reader, std::string_view key, std::uint8_t& out) {
+  const toml::node* node = reader.raw(key);
+  if (node == nullptr) return;
+  // 0x68 (AD0 low) and 0x69 (AD0 high) are the only addresses an MPU-9150 answers on.
+  const auto* value = node->as_integer();
+  if (value == nullptr || (value->get() != 0x68 && value->get() != 0x69)) {
+    reader.wrong(*node, key, "0x68 (the chip's AD0 pin low) or 0x69 (AD0 high)");
+    return;
+  }
+  out = static_cast<std::uint8_t>(value->get());
+}
+
+const toml::table* section(const toml::table& root, std::string_view name, Errors& errors) {
+  const toml::node* node = root.get(name);
+  if (node == nullptr) return nullptr;
+  if (const auto* table = node->as_table()) return table;
+  errors.add(
+      node->source(), std::string(name),
+      fmt::format("{} given ({}); allowed: a table [{}]", render(*node), type_name(*node), name));
+  return nullptr;
+}
+
+void read_sensors(const toml::table* t, SensorsConfig& c, Errors& e) {
+  TableReader r(t, "sensors", e);
+  r.choice("source", c.source,
+           {{"hardware", SensorSource::kHardware}, {"simulated", SensorSource::kSimulated}});
+  r.string("bus", c.bus, false);
+  r.integer("bus_khz", c.bus_khz, 10, 1000, " kHz (the MPU-9150 supports up to 400)");
+  read_address(r, "address_1", c.addresses[0]);
+  read_address(r, "address_2", c.addresses[1]);
+  r.choice("accel_range", c.accel_range,
+           {{"2g", AccelRange::k2g},
+            {"4g", AccelRange::k4g},
+            {"8g", AccelRange::k8g},
+            {"16g", AccelRange::k16g}});
+  r.choice("gyro_range", c.gyro_range,
+           {{"250", GyroRange::k250dps},
+            {"500", GyroRange::k500dps},
+            {"1000", GyroRange::k1000dps},
+            {"2000", GyroRange::k2000dps}});
+  r.integer("dlpf_cfg", c.dlpf_cfg, 0, 6, " (DLPF_CFG; 1 = 184 Hz accelerometer bandwidth)");
+  r.integer("sample_rate_hz", c.sample_rate_hz, 4, 8000, " Hz");
+  r.choice("clock_source", c.clock_source,
+           {{"internal", ClockSourceKind::kInternal},
+            {"pll-gyro-x", ClockSourceKind::kPllGyroX},
+            {"external-32k", ClockSourceKind::kExternal32k},
+            {"external-19m", ClockSourceKind::kExternal19M}});
+  r.boolean("magnetometer", c.magnetometer);
+}
+
+void read_trigger(const toml::table* t, TriggerConfig& c, Errors& e) {
+  TableReader r(t, "trigger", e);
+  r.choice("mode", c.mode,
+           {{"gpio-out", TriggerKind::kGpioOut},
+            {"gpio-in", TriggerKind::kGpioIn},
+            {"timer", TriggerKind::kTimer}});
+  r.string("chip", c.chip, false);
+  r.string("line", c.line, false);
+  r.choice("edge", c.edge, {{"rising", EdgeKind::kRising}, {"falling", EdgeKind::kFalling}});
+}
+
+void read_sampling(const toml::table* t, SamplingConfig& c, Errors& e) {
+  TableReader r(t, "sampling", e);
+  r.integer("rate_hz", c.rate_hz, 1, 1000, " pairs per second");
+}
+
+void read_output(const toml::table* t, OutputConfig& c, Errors& e) {
+  TableReader r(t, "output", e);
+  r.integer("max_rate_hz", c.max_rate_hz, 1, 1000, " Hz, at most sampling.rate_hz");
+}
+
+void read_filter(const toml::table* t, FilterConfig& c, Errors& e) {
+  TableReader r(t, "filter", e);
+  r.integer("order", c.order, 1, 8, " (Bessel order)");
+  r.number("cutoff_hz", c.cutoff_hz, 0.0, 500.0, " Hz, below half of sampling.rate_hz", true);
+}
+
+void read_estimator(const toml::table* t, EstimatorConfig& c, Errors& e) {
+  TableReader r(t, "estimator", e);
+  r.choice("kind", c.kind,
+           {{"fused", EstimatorKind::kFused},
+            {"centripetal", EstimatorKind::kCentripetal},
+            {"tangential", EstimatorKind::kTangential}});
+  r.vec3("baseline_m", c.baseline_m, " metres, d = p2 - p1 in sensor 1's axes");
+  r.vec3("sign_axis", c.sign_axis, ", a direction perpendicular to baseline_m");
+}
+
+void read_calibration(const toml::table* t, CalibrationFileConfig& c, Errors& e) {
+  TableReader r(t, "calibration", e);
+  r.string("file", c.file);
+  r.boolean("required", c.required);
+}
+
+void read_realtime(const toml::table* t, RealtimeConfig& c, Errors& e) {
+  TableReader r(t, "realtime", e);
+  r.boolean("sched_fifo", c.sched_fifo);
+  r.integer("priority", c.priority, 1, 99, " (SCHED_FIFO priority)");
+  r.integer("cpu", c.cpu, -1, 1023, " (a CPU number, or -1 for no pinning)");
+  r.boolean("lock_memory", c.lock_memory);
+}
+
+void read_server(const toml::table* t, ServerConfig& c, Errors& e) {
+  TableReader r(t, "server", e);
+  r.string("socket", c.socket, false);
+  read_socket_mode(r, c.socket_mode);
+  r.string("socket_group", c.socket_group);
+  r.integer("max_clients", c.max_clients, 1, 1024, " connections");
+  r.integer("queue_kib", c.queue_kib, 4, 16384, " KiB per client");
+  r.number("stall_timeout_s", c.stall_timeout_s, 0.1, 3600.0, " seconds");
+  r.number("status_interval_s", c.status_interval_s, 0.1, 3600.0, " seconds");
+}
+
+void read_log(const toml::table* t, LogConfig& c, Errors& e) {
+  TableReader r(t, "log", e);
+  r.choice("level", c.level,
+           {{"trace", std::string("trace")},
+            {"debug", std::string("debug")},
+            {"info", std::string("info")},
+            {"warn", std::string("warn")},
+            {"error", std::string("error")}});
+  r.number("repeat_interval_s", c.repeat_interval_s, 0.0, 3600.0, " seconds");
+}
+
+void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
+  TableReader r(t, "simulation", e);
+  r.number("sensor1_radius_m", c.sensor1_radius_m, 0.0, 100.0, " metres from the pivot", true);
+  r.number("release_deg", c.release_deg, 0.0, 90.0, " degrees from the vertical", true);
+  r.number("damping_per_s", c.damping_per_s, 0.0, 10.0, " per second");
+  r.number("rerelease_period_s", c.rerelease_period_s, 1.0, 86400.0, " seconds");
+  r.integer("seed", c.seed, 0, std::numeric_limits<std::int64_t>::max(), "");
+  r.choice("sensor_errors", c.sensor_errors,
+           {{"residual", SimErrors::kResidual},
+            {"noise", SimErrors::kNoise},
+            {"none", SimErrors::kNone}});
+  r.number("clock_error_ppm", c.clock_error_ppm, -1000.0, 1000.0, " ppm");
+  r.number("stall_trigger_at_s", c.stall_trigger_at_s, 0.0, 1e6,
+           " seconds after start (0 = never)");
+  r.number("stall_trigger_for_s", c.stall_trigger_for_s, 0.0, 1e6, " seconds");
+}
+
+const toml::node* node_at(const toml::table& root, std::string_view table, std::string_view key) {
+  if (const auto* t = root.get_as<toml::table>(table)) return t->get(key);
+  return nullptr;
+}
+
+/// Checks that need more than one key.
+void cross_check(const toml::table& root, const Config& c, Errors& e) {
+  auto where = [&](std::string_view table, std::string_view key) -> toml::source_region {
+    if (const auto* node = node_at(root, table, key)) return node->source();
+    return {};
+  };
+  // A value the file left out is reported as the default it took, not as given.
+  auto add = [&](std::string_view table, std::string_view key, std::string message) {
+    if (node_at(root, table, key) == nullptr) {
+      if (const auto pos = message.find(" given"); pos != std::string::npos) {
+        message.replace(pos, 6, " (the default)");
+      }
+    }
+    e.add(where(table, key), fmt::format("{}.{}", table, key), std::move(message));
+  };
+
+  if (c.output.max_rate_hz > c.sampling.rate_hz) {
+    add("output", "max_rate_hz",
+        fmt::format("{} given; allowed: at most sampling.rate_hz = {} (output is decimated from "
+                    "the sample rate)",
+                    c.output.max_rate_hz, c.sampling.rate_hz));
+  }
+  if (c.filter.cutoff_hz >= 0.5 * c.sampling.rate_hz) {
+    add("filter", "cutoff_hz",
+        fmt::format("{} given; allowed: below half of sampling.rate_hz ({} Hz)", c.filter.cutoff_hz,
+                    0.5 * c.sampling.rate_hz));
+  }
+  const double d = c.estimator.baseline_m.norm();
+  if (d < 0.01) {
+    add("estimator", "baseline_m",
+        fmt::format("[{}, {}, {}] given (|d| = {:.4f} m); allowed: |d| >= 0.01 m (errors grow as "
+                    "1/|d|)",
+                    c.estimator.baseline_m.x(), c.estimator.baseline_m.y(),
+                    c.estimator.baseline_m.z(), d));
+  }
+  const double a = c.estimator.sign_axis.norm();
+  if (a < 1e-9) {
+    add("estimator", "sign_axis", "[0, 0, 0] given; allowed: a non-zero direction");
+  } else if (d >= 0.01) {
+    const double cosine = std::abs(c.estimator.sign_axis.dot(c.estimator.baseline_m)) / (a * d);
+    if (cosine > 0.1) {
+      add("estimator", "sign_axis",
+          fmt::format("[{}, {}, {}] given, {:.1f} deg from the baseline; allowed: a direction "
+                      "perpendicular to baseline_m (the rate about the baseline is not "
+                      "observable from two sensors on it)",
+                      c.estimator.sign_axis.x(), c.estimator.sign_axis.y(),
+                      c.estimator.sign_axis.z(), std::acos(std::min(1.0, cosine)) * kRadToDeg));
+    }
+  }
+  // The gyro output rate is 8 kHz with the DLPF off (DLPF_CFG 0), 1 kHz otherwise;
+  // the chip divides it by 1 + SMPLRT_DIV (RM-MPU-9150A section 4.2).
+  const int gyro_rate = c.sensors.dlpf_cfg == 0 ? 8000 : 1000;
+  if (gyro_rate % c.sensors.sample_rate_hz != 0 || gyro_rate / c.sensors.sample_rate_hz > 256) {
+    add("sensors", "sample_rate_hz",
+        fmt::format("{} given; allowed with dlpf_cfg = {}: {} Hz / (1 + SMPLRT_DIV), SMPLRT_DIV "
+                    "0..255, e.g. {}, {}, {}",
+                    c.sensors.sample_rate_hz, c.sensors.dlpf_cfg, gyro_rate, gyro_rate,
+                    gyro_rate / 2, gyro_rate / 4));
+  }
+  if (c.sampling.rate_hz > c.sensors.sample_rate_hz) {
+    add("sampling", "rate_hz",
+        fmt::format("{} given; allowed: at most sensors.sample_rate_hz = {} (each pair needs a "
+                    "new sample from both chips)",
+                    c.sampling.rate_hz, c.sensors.sample_rate_hz));
+  }
+  if (c.sensors.addresses[0] == c.sensors.addresses[1]) {
+    add("sensors", "address_2",
+        fmt::format("0x{:02x} given, the same as address_1; allowed: the other of 0x68 / 0x69 "
+                    "(set by the AD0 pin)",
+                    c.sensors.addresses[1]));
+  }
+  if (c.sensors.source == SensorSource::kSimulated && c.trigger.mode == TriggerKind::kGpioIn) {
+    add("trigger", "mode",
+        "\"gpio-in\" given with sensors.source = \"simulated\"; allowed: \"gpio-out\" (drives the "
+        "simulated FSYNC line) or \"timer\": nothing produces input edges in simulation");
+  }
+  if (c.server.socket.size() > kMaxSocketPath) {
+    add("server", "socket",
+        fmt::format("a path of {} characters given; allowed: at most {} (the limit of a Unix "
+                    "socket address); choose a shorter path",
+                    c.server.socket.size(), kMaxSocketPath));
+  }
+  if (c.calibration.required && c.calibration.file.empty()) {
+    add("calibration", "required", "true given with no calibration.file; allowed: set file too");
+  }
+}
+
+}  // namespace
+
+std::string ConfigError::to_string() const {
+  if (line == 0) return fmt::format("{}: {}: {}", file, key, message);
+  return fmt::format("{}:{}:{}: {}: {}", file, line, column, key, message);
+}
+
+ConfigResult parse_config(std::string_view text, const std::string& name) {
+  Errors errors(name);
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& error) {
+    errors.add(
+        error.source(), "(syntax)",
+        fmt::format("{}; the file is not valid TOML (https://toml.io)", error.description()));
+    return ConfigResult{std::nullopt, errors.take()};
+  }
+
+  Config config;
+  config.source_file = name;
+  {
+    TableReader top(&root, "", errors);
+    auto table = [&](std::string_view table_name) {
+      return top.raw(table_name) != nullptr ? section(root, table_name, errors) : nullptr;
+    };
+    read_sensors(table("sensors"), config.sensors, errors);
+    read_trigger(table("trigger"), config.trigger, errors);
+    read_sampling(table("sampling"), config.sampling, errors);
+    read_output(table("output"), config.output, errors);
+    read_filter(table("filter"), config.filter, errors);
+    read_estimator(table("estimator"), config.estimator, errors);
+    read_calibration(table("calibration"), config.calibration, errors);
+    read_realtime(table("realtime"), config.realtime, errors);
+    read_server(table("server"), config.server, errors);
+    read_log(table("log"), config.log, errors);
+    read_simulation(table("simulation"), config.simulation, errors);
+  }
+  if (config.output.max_rate_hz == 0) config.output.max_rate_hz = config.sampling.rate_hz;
+  if (errors.empty()) cross_check(root, config, errors);
+  if (!errors.empty()) return ConfigResult{std::nullopt, errors.take()};
+  config.estimator.sign_axis.normalize();
+  return ConfigResult{std::move(config), {}};
+}
+
+ConfigResult load_config(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    const int err = errno;
+    return ConfigResult{
+        std::nullopt,
+        {ConfigError{file.string(), 0, 0, "(file)",
+                     fmt::format("cannot open: {}; pass an existing file with --config",
+                                 std::strerror(err))}}};
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  ConfigResult result = parse_config(text.str(), file.string());
+  if (result.config) result.config->source_file = file;
+  return result;
+}
+
+std::string_view to_string(SensorSource source) noexcept {
+  return source == SensorSource::kHardware ? "hardware" : "simulated";
+}
+std::string_view to_string(TriggerKind kind) noexcept {
+  switch (kind) {
+    case TriggerKind::kGpioOut: return "gpio-out";
+    case TriggerKind::kGpioIn: return "gpio-in";
+    case TriggerKind::kTimer: return "timer";
+  }
+  return "?";
+}
+std::string_view to_string(EstimatorKind kind) noexcept {
+  switch (kind) {
+    case EstimatorKind::kFused: return "fused";
+    case EstimatorKind::kCentripetal: return "centripetal";
+    case EstimatorKind::kTangential: return "tangential";
+  }
+  return "?";
+}
+std::string_view to_string(SimErrors errors) noexcept {
+  switch (errors) {
+    case SimErrors::kResidual: return "residual";
+    case SimErrors::kNoise: return "noise";
+    case SimErrors::kNone: return "none";
+  }
+  return "?";
+}
+std::string_view to_string(ClockSourceKind kind) noexcept {
+  switch (kind) {
+    case ClockSourceKind::kInternal: return "internal";
+    case ClockSourceKind::kPllGyroX: return "pll-gyro-x";
+    case ClockSourceKind::kExternal32k: return "external-32k";
+    case ClockSourceKind::kExternal19M: return "external-19m";
+  }
+  return "?";
+}
+
+}  // namespace omega::service

@@ -1,0 +1,177 @@
+// The daemon's configuration: one typed struct, loaded from TOML and validated
+// key by key before anything touches hardware.
+//
+// Every key of every table is known here; an unknown key is an error (a typo
+// must not silently fall back to a default). Each error names the file, the
+// line and column, the key, the value given and what is allowed, so a user can
+// fix the file without reading the source. docs/configuration.md documents
+// every key with its default.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "omega/types.hpp"
+#include "omega/units.hpp"
+
+namespace omega::service {
+
+enum class SensorSource : std::uint8_t { kHardware, kSimulated };
+enum class TriggerKind : std::uint8_t { kGpioOut, kGpioIn, kTimer };
+enum class EstimatorKind : std::uint8_t { kFused, kCentripetal, kTangential };
+enum class ClockSourceKind : std::uint8_t { kInternal, kPllGyroX, kExternal32k, kExternal19M };
+enum class EdgeKind : std::uint8_t { kRising, kFalling };
+/// What the simulated chips add to the truth: what remains after a good
+/// calibration (bias, scale, misalignment) plus white noise; noise only; nothing.
+enum class SimErrors : std::uint8_t { kResidual, kNoise, kNone };
+
+struct SensorsConfig {
+  SensorSource source = SensorSource::kHardware;
+  std::string bus = "/dev/i2c-1";
+  /// SCL rate the bus runs at (on a Pi: dtparam=i2c_arm_baudrate). It decides
+  /// how long a read takes, hence the fastest pair rate; the simulated bus
+  /// charges transfers at this rate.
+  int bus_khz = 400;
+  /// Sensor 1 (the reference; the body axes are its axes) and sensor 2.
+  std::array<std::uint8_t, 2> addresses{0x68, 0x69};
+  AccelRange accel_range = AccelRange::k4g;
+  GyroRange gyro_range = GyroRange::k500dps;
+  int dlpf_cfg = 1;  ///< DLPF_CFG 0..6; 1 keeps the accelerometer's 1 kHz with 184 Hz bandwidth
+  /// The chips' internal sample rate: 1 kHz / (1 + SMPLRT_DIV) (8 kHz with dlpf_cfg 0).
+  int sample_rate_hz = 1000;
+  ClockSourceKind clock_source = ClockSourceKind::kPllGyroX;
+  bool magnetometer = false;
+};
+
+struct TriggerConfig {
+  TriggerKind mode = TriggerKind::kGpioOut;
+  std::string chip = "gpiochip0";
+  /// A line name ("GPIO17") or an offset ("17").
+  std::string line = "GPIO17";
+  EdgeKind edge = EdgeKind::kRising;  ///< gpio-in only
+};
+
+struct SamplingConfig {
+  /// Pairs per second: the trigger's rate. Each pair needs the strobe, one
+  /// chip sample period, both reads and the health checks (see
+  /// drivers/acquisition/sync_timing.hpp); start-up refuses a rate the bus
+  /// cannot sustain, naming the fastest that fits.
+  int rate_hz = 400;
+};
+
+struct OutputConfig {
+  /// Highest rate a watcher may ask for; a watch without rate_hz gets every
+  /// pair. 0 (the key left out) follows sampling.rate_hz.
+  int max_rate_hz = 0;
+};
+
+struct FilterConfig {
+  int order = 4;
+  double cutoff_hz = 10.0;
+};
+
+struct EstimatorConfig {
+  EstimatorKind kind = EstimatorKind::kFused;
+  /// d = p2 - p1, body axes (sensor 1's), metres. The default is the
+  /// article's rig at D1: X points along the arm towards the pivot and
+  /// sensor 2 is 0.533 m nearer it.
+  Vec3 baseline_m = Vec3(0.533, 0.0, 0.0);
+  /// omega is reported signed about this body axis (unit vector, perpendicular to d).
+  Vec3 sign_axis = Vec3::UnitY();
+};
+
+struct CalibrationFileConfig {
+  std::string file;       ///< empty: run uncalibrated (estimates lack the "calibrated" flag)
+  bool required = false;  ///< a missing file stops start-up instead of a warning
+};
+
+struct RealtimeConfig {
+  bool sched_fifo = true;
+  int priority = 40;  ///< SCHED_FIFO 1..99
+  int cpu = -1;       ///< pin the sampling thread to this CPU; -1 = no pinning
+  bool lock_memory = true;
+};
+
+struct ServerConfig {
+  std::string socket = "/run/omegad/omegad.sock";
+  std::uint32_t socket_mode = 0660;
+  std::string socket_group;  ///< empty: the daemon's own group
+  int max_clients = 32;
+  int queue_kib = 256;           ///< per-client output queue
+  double stall_timeout_s = 5.0;  ///< a watcher whose queue stays full this long is dropped
+  double status_interval_s = 1.0;
+};
+
+struct LogConfig {
+  std::string level = "info";
+  double repeat_interval_s = 10.0;  ///< identical errors are logged at most once per interval
+};
+
+/// The simulated rig: the article's pendulum carrying both sensors on one line
+/// through the pivot. Sensor 1 sits at sensor1_radius_m from the pivot on the
+/// arm (body position (-r, 0, 0): X points towards the pivot), sensor 2 at
+/// sensor 1 + estimator.baseline_m.
+struct SimulationConfig {
+  double sensor1_radius_m = 1.77;
+  double release_deg = 30.0;
+  double damping_per_s = 0.01;  ///< viscous damping c: the energy decays as exp(-c t)
+  double rerelease_period_s = 60.0;
+  std::uint64_t seed = 1;
+  SimErrors sensor_errors = SimErrors::kResidual;
+  double clock_error_ppm = 20.0;  ///< sensor 2's internal sample clock against sensor 1's
+  /// Fault injection: the trigger stops ticking this long after start-up
+  /// (0 = never) for stall_trigger_for_s, as a broken strobe or a hung
+  /// timer would; what the watchdog is for.
+  double stall_trigger_at_s = 0.0;
+  double stall_trigger_for_s = 0.0;
+};
+
+struct Config {
+  std::filesystem::path source_file;  ///< where it was loaded from
+  SensorsConfig sensors;
+  TriggerConfig trigger;
+  SamplingConfig sampling;
+  OutputConfig output;
+  FilterConfig filter;
+  EstimatorConfig estimator;
+  CalibrationFileConfig calibration;
+  RealtimeConfig realtime;
+  ServerConfig server;
+  LogConfig log;
+  SimulationConfig simulation;  ///< used only when sensors.source = "simulated"
+};
+
+/// One problem in a configuration file.
+struct ConfigError {
+  std::string file;
+  std::uint32_t line = 0;  ///< 0 when the problem has no place (a missing key)
+  std::uint32_t column = 0;
+  std::string key;  ///< dotted, e.g. "sampling.rate_hz"
+  std::string message;
+
+  /// "FILE:LINE:COL: KEY: MESSAGE".
+  [[nodiscard]] std::string to_string() const;
+};
+
+struct ConfigResult {
+  std::optional<Config> config;
+  std::vector<ConfigError> errors;  ///< all found, in file order; empty when config is set
+};
+
+/// Parses and validates; never throws. Relative paths inside the file
+/// (calibration.file, server.socket) stay relative to the working directory.
+ConfigResult load_config(const std::filesystem::path& file);
+/// The same on text already in memory; `name` is used in error messages.
+ConfigResult parse_config(std::string_view text, const std::string& name);
+
+std::string_view to_string(SensorSource source) noexcept;
+std::string_view to_string(TriggerKind kind) noexcept;
+std::string_view to_string(EstimatorKind kind) noexcept;
+std::string_view to_string(ClockSourceKind kind) noexcept;
+std::string_view to_string(SimErrors errors) noexcept;
+
+}  // namespace omega::service

@@ -1,0 +1,61 @@
+// The client protocol (docs/protocol.md): newline-delimited JSON over a Unix
+// stream socket, one object per line, each with a "class".
+//
+// Requests are parsed with nlohmann-json (they are rare); OMEGA messages, the
+// only frequent ones, are written by hand into a reused buffer, without
+// building a JSON tree, so encoding a pair allocates nothing once the buffer
+// has grown.
+#pragma once
+
+#include <fmt/format.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "omegad/sample.hpp"
+
+namespace omega::service {
+
+/// Bumped when a change could break a client written against the previous
+/// version (a field renamed, removed or given another meaning). Added fields
+/// and classes do not bump it.
+inline constexpr int kProtocolVersion = 1;
+/// A request line longer than this (newline excluded) is refused unread.
+inline constexpr std::size_t kMaxRequestBytes = 4096;
+
+struct Request {
+  enum class Kind : std::uint8_t { kVersion, kStatus, kGet, kWatch, kUnwatch };
+  Kind kind = Kind::kVersion;
+  std::optional<double> rate_hz;  ///< watch: absent means every pair
+  bool raw = false;               ///< watch: add the raw pair to each OMEGA
+};
+
+struct RequestParse {
+  std::optional<Request> request;
+  std::string error;  ///< what was wrong and what is allowed, when request is empty
+};
+
+/// Parses one request line (without its newline). `max_rate_hz` bounds watch.
+RequestParse parse_request(std::string_view line, double max_rate_hz);
+
+/// Writes the flag names of `flags` as a JSON array, e.g. ["synced","converged"].
+void append_flags(fmt::memory_buffer& out, std::uint32_t flags);
+std::string_view flag_name(SampleFlag flag) noexcept;
+
+/// UTC ISO 8601 with milliseconds, e.g. 2024-05-01T12:34:56.789Z.
+void append_utc_time(fmt::memory_buffer& out, std::int64_t realtime_ns);
+
+/// Encodes one OMEGA message without its closing brace and newline, so the
+/// server can encode a pair once and finish it per client (close_message).
+/// `realtime_offset_ns` maps t_mono_ns to UTC (CLOCK_REALTIME - CLOCK_MONOTONIC).
+void encode_omega_open(const PublishedSample& sample, std::int64_t realtime_offset_ns, bool raw,
+                       fmt::memory_buffer& out);
+/// Appends `,"dropped":N` when N > 0, then `}` and the newline.
+void close_message(fmt::memory_buffer& out, std::uint64_t dropped);
+
+std::string encode_version(std::string_view release);
+std::string encode_error(std::string_view message);
+
+}  // namespace omega::service

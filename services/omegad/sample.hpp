@@ -1,0 +1,66 @@
+// What the sampling thread hands to the server for each pair: a flat,
+// trivially copyable record (it travels through a seqlock), with NaN marking a
+// value that does not exist for this pair, so the encoder can omit it rather
+// than send a fake zero.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "omega/types.hpp"
+
+namespace omega::service {
+
+inline constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
+
+[[nodiscard]] inline bool present(double value) noexcept {
+  return std::isfinite(value);
+}
+
+/// The protocol's flags, one bit each; their names are in protocol.cpp.
+enum SampleFlag : std::uint32_t {
+  kFlagSynced = 1u << 0,      ///< both chips strobed by one hardware trigger, tags agree
+  kFlagCalibrated = 1u << 1,  ///< a calibration file is applied
+  kFlagSaturated = 1u << 2,   ///< an input channel sat at its full-scale limit
+  kFlagConverged = 1u << 3,   ///< the selected estimator has converged
+  kFlagGated = 1u << 4,       ///< centripetal under its zero gate: omega_c omitted
+  kFlagFault = 1u << 5,       ///< a sensor read failed: estimate held, values omitted
+  kFlagMisaligned = 1u << 6,  ///< the two FSYNC tags disagree
+  kFlagMissedTick = 1u << 7,  ///< one or more ticks were lost before this pair
+  kFlagOverrun = 1u << 8,     ///< the reads did not finish before the next tick
+  kFlagRecovered = 1u << 9,   ///< first pair after a sensor was reset and reconfigured
+  kFlagSimulated = 1u << 10,  ///< the sensors are simulated
+};
+
+inline constexpr int kSampleFlagCount = 11;
+
+struct PublishedSample {
+  std::uint64_t seq = 0;
+  MonoNs t_mono_ns = 0;
+  double omega = kMissing;    ///< rad/s, signed about the configured axis
+  double sigma = kMissing;    ///< 1-sigma of omega, rad/s
+  double omega_c = kMissing;  ///< centripetal estimate, rad/s
+  double omega_t = kMissing;  ///< tangential estimate, rad/s
+  double alpha = kMissing;    ///< rad/s^2 about the configured axis
+  std::array<std::array<double, 3>, 2> gyro{
+      {{kMissing, kMissing, kMissing}, {kMissing, kMissing, kMissing}}};
+  // The raw pair, sent only to watchers that asked for it.
+  std::array<std::array<double, 3>, 2> raw_accel{};  ///< m/s^2, each sensor's own axes
+  std::array<std::array<double, 3>, 2> raw_gyro{};   ///< rad/s, each sensor's own axes
+  std::array<double, 2> temperature_c{kMissing, kMissing};
+  std::array<MonoNs, 2> read_done_ns{};
+  std::array<std::array<std::int16_t, 8>, 2> counts{};  ///< accel xyz, temp, gyro xyz, (pad)
+  // The simulator's truth at the tick, when simulated.
+  double truth_omega = kMissing;
+  double truth_alpha = kMissing;
+  std::uint32_t flags = 0;  ///< SampleFlag bits
+  std::array<std::uint8_t, 2> fsync{};
+  bool raw_valid = false;
+  std::uint8_t pad_ = 0;
+};
+
+static_assert(sizeof(PublishedSample) % sizeof(std::uint64_t) == 0);
+
+}  // namespace omega::service

@@ -1,0 +1,232 @@
+// The configuration loader: every key typed and range-checked, unknown keys
+// refused, and each error naming file, line, key, the value and what is allowed.
+#include "omegad/config.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace omega::service {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string only_error(const ConfigResult& result) {
+  EXPECT_FALSE(result.config.has_value());
+  EXPECT_EQ(result.errors.size(), 1u);
+  return result.errors.empty() ? std::string() : result.errors.front().to_string();
+}
+
+TEST(Config, EmptyFileGivesTheDocumentedDefaults) {
+  const ConfigResult result = parse_config("", "empty.toml");
+  ASSERT_TRUE(result.config.has_value()) << result.errors.front().to_string();
+  const Config& c = *result.config;
+  EXPECT_EQ(c.sensors.source, SensorSource::kHardware);
+  EXPECT_EQ(c.sensors.bus, "/dev/i2c-1");
+  EXPECT_EQ(c.sensors.addresses[0], 0x68);
+  EXPECT_EQ(c.sensors.addresses[1], 0x69);
+  EXPECT_EQ(c.trigger.mode, TriggerKind::kGpioOut);
+  EXPECT_EQ(c.sampling.rate_hz, 400);
+  EXPECT_EQ(c.sensors.sample_rate_hz, 1000);
+  EXPECT_EQ(c.sensors.bus_khz, 400);
+  EXPECT_EQ(c.output.max_rate_hz, 400) << "follows the pair rate";
+  EXPECT_EQ(c.filter.order, 4);
+  EXPECT_DOUBLE_EQ(c.filter.cutoff_hz, 10.0);
+  EXPECT_EQ(c.estimator.kind, EstimatorKind::kFused);
+  EXPECT_EQ(c.server.socket, "/run/omegad/omegad.sock");
+  EXPECT_EQ(c.server.socket_mode, 0660u);
+  EXPECT_EQ(c.server.max_clients, 32);
+}
+
+TEST(Config, ShippedFilesAreValid) {
+  for (const char* name : {"/config/omegad.toml", "/config/sim.toml"}) {
+    const ConfigResult result = load_config(std::string(OMEGA_SOURCE_DIR) + name);
+    ASSERT_TRUE(result.config.has_value())
+        << name << ": " << (result.errors.empty() ? "" : result.errors.front().to_string());
+  }
+  const Config pi = *load_config(std::string(OMEGA_SOURCE_DIR) + "/config/omegad.toml").config;
+  EXPECT_EQ(pi.sensors.source, SensorSource::kHardware);
+  EXPECT_EQ(pi.trigger.mode, TriggerKind::kGpioOut);
+  EXPECT_EQ(pi.sensors.sample_rate_hz, 1000);
+  const Config sim = *load_config(std::string(OMEGA_SOURCE_DIR) + "/config/sim.toml").config;
+  EXPECT_EQ(sim.sensors.source, SensorSource::kSimulated);
+  EXPECT_NEAR(sim.estimator.baseline_m.norm(), 0.533, 1e-12);
+  EXPECT_DOUBLE_EQ(sim.simulation.release_deg, 30.0);
+}
+
+TEST(Config, ValuesAreRead) {
+  const ConfigResult result = parse_config(R"(
+[sensors]
+source = "simulated"
+address_1 = 0x69
+address_2 = 0x68
+accel_range = "8g"
+gyro_range = "1000"
+[trigger]
+mode = "timer"
+[sampling]
+rate_hz = 500
+[output]
+max_rate_hz = 250
+[estimator]
+baseline_m = [0.0, 0.0, 0.25]
+sign_axis = [2.0, 0.0, 0.0]
+[server]
+socket_mode = 0o640
+queue_kib = 64
+)",
+                                           "values.toml");
+  ASSERT_TRUE(result.config.has_value()) << result.errors.front().to_string();
+  const Config& c = *result.config;
+  EXPECT_EQ(c.sensors.addresses[0], 0x69);
+  EXPECT_EQ(c.sensors.accel_range, AccelRange::k8g);
+  EXPECT_EQ(c.sensors.gyro_range, GyroRange::k1000dps);
+  EXPECT_EQ(c.trigger.mode, TriggerKind::kTimer);
+  EXPECT_EQ(c.sampling.rate_hz, 500);
+  EXPECT_EQ(c.output.max_rate_hz, 250);
+  EXPECT_DOUBLE_EQ(c.estimator.baseline_m.z(), 0.25);
+  EXPECT_DOUBLE_EQ(c.estimator.sign_axis.x(), 1.0) << "the sign axis is normalised";
+  EXPECT_EQ(c.server.socket_mode, 0640u);
+  EXPECT_EQ(c.server.queue_kib, 64);
+}
+
+TEST(Config, UnknownKeyNamesFileLineKeyAndSuggestsTheNearOne) {
+  const std::string error = only_error(parse_config("[sampling]\n\nrate_hzz = 1000\n", "my.toml"));
+  EXPECT_THAT(error, HasSubstr("my.toml:3:1: sampling.rate_hzz: unknown key (value 1000)"));
+  EXPECT_THAT(error, HasSubstr("did you mean \"rate_hz\"?"));
+}
+
+TEST(Config, UnknownTableIsRefused) {
+  const std::string error = only_error(parse_config("[sensor]\nbus = \"/dev/i2c-1\"\n", "a.toml"));
+  EXPECT_THAT(error, HasSubstr("a.toml:1:"));
+  EXPECT_THAT(error, HasSubstr("sensor: unknown key"));
+  EXPECT_THAT(error, HasSubstr("did you mean \"sensors\"?"));
+}
+
+TEST(Config, OutOfRangeNamesValueAndAllowedRange) {
+  const std::string error = only_error(parse_config("[filter]\norder = 12\n", "f.toml"));
+  EXPECT_THAT(error, HasSubstr("f.toml:2:9: filter.order: 12 given (an integer); allowed: an "
+                               "integer 1..8 (Bessel order)"));
+}
+
+TEST(Config, WrongTypeNamesTheTypeGiven) {
+  const std::string error = only_error(parse_config("[sampling]\nrate_hz = \"fast\"\n", "t.toml"));
+  EXPECT_THAT(error, HasSubstr("t.toml:2:11: sampling.rate_hz: \"fast\" given (a string); "
+                               "allowed: an integer 1..1000 pairs per second"));
+}
+
+TEST(Config, ChipRateMustBeADivisionOfTheGyroRate) {
+  const std::string error = only_error(
+      parse_config("[sensors]\nsample_rate_hz = 300\n[sampling]\nrate_hz = 100\n", "r.toml"));
+  EXPECT_THAT(error, HasSubstr("r.toml:2:18: sensors.sample_rate_hz: 300 given; allowed with "
+                               "dlpf_cfg = 1: 1000 Hz / (1 + SMPLRT_DIV)"));
+  EXPECT_TRUE(parse_config("[sensors]\ndlpf_cfg = 0\nsample_rate_hz = 4000\n", "r.toml").config)
+      << "8 kHz / 2 with the DLPF off";
+}
+
+TEST(Config, CrossCheckOfADefaultSaysSo) {
+  const std::string error = only_error(parse_config("[sensors]\nsample_rate_hz = 250\n", "d.toml"));
+  EXPECT_THAT(error, HasSubstr("d.toml: sampling.rate_hz: 400 (the default); allowed: at most "
+                               "sensors.sample_rate_hz = 250"));
+}
+
+TEST(Config, PairRateAboveTheChipRateIsRefused) {
+  const std::string error = only_error(
+      parse_config("[sensors]\nsample_rate_hz = 500\n[sampling]\nrate_hz = 800\n", "p.toml"));
+  EXPECT_THAT(error, HasSubstr("p.toml:4:11: sampling.rate_hz: 800 given; allowed: at most "
+                               "sensors.sample_rate_hz = 500"));
+}
+
+TEST(Config, ChoiceListsTheAllowedNames) {
+  const std::string error = only_error(parse_config("[trigger]\nmode = \"gpio\"\n", "c.toml"));
+  EXPECT_THAT(error, HasSubstr("trigger.mode: \"gpio\" given (a string); allowed: one of "
+                               "\"gpio-out\", \"gpio-in\", \"timer\""));
+}
+
+TEST(Config, AddressOtherThanTheTwoOfTheChipIsRefused) {
+  const std::string error = only_error(parse_config("[sensors]\naddress_2 = 0x70\n", "a.toml"));
+  EXPECT_THAT(error, HasSubstr("a.toml:2:13: sensors.address_2: 0x70 given (an integer); allowed: "
+                               "0x68 (the chip's AD0 pin low) or 0x69 (AD0 high)"));
+}
+
+TEST(Config, SameAddressTwiceIsRefused) {
+  const std::string error =
+      only_error(parse_config("[sensors]\naddress_1 = 0x68\naddress_2 = 0x68\n", "a.toml"));
+  EXPECT_THAT(error, HasSubstr("a.toml:3:13: sensors.address_2: 0x68 given, the same as "
+                               "address_1"));
+}
+
+TEST(Config, WorldWritableSocketIsRefused) {
+  const std::string error =
+      only_error(parse_config("[server]\nsocket_mode = \"0666\"\n", "s.toml"));
+  EXPECT_THAT(error, HasSubstr("server.socket_mode: \"0666\" given"));
+  EXPECT_THAT(error, HasSubstr("not world-writable"));
+}
+
+TEST(Config, SignAxisAlongTheBaselineIsRefused) {
+  const std::string error = only_error(
+      parse_config("[estimator]\nbaseline_m = [0.5, 0, 0]\nsign_axis = [1, 0.05, 0]\n", "e.toml"));
+  EXPECT_THAT(error, HasSubstr("e.toml:3:13: estimator.sign_axis"));
+  EXPECT_THAT(error, HasSubstr("perpendicular to baseline_m"));
+}
+
+TEST(Config, BaselineMustBeThreeNumbers) {
+  const std::string error =
+      only_error(parse_config("[estimator]\nbaseline_m = [0.5, 0]\n", "b.toml"));
+  EXPECT_THAT(error, HasSubstr("estimator.baseline_m: [ 0.5, 0 ] given (an array); allowed: an "
+                               "array of three numbers"));
+}
+
+TEST(Config, OutputFasterThanSamplingIsRefused) {
+  const std::string error = only_error(
+      parse_config("[sampling]\nrate_hz = 100\n[output]\nmax_rate_hz = 200\n", "o.toml"));
+  EXPECT_THAT(error, HasSubstr("o.toml:4:15: output.max_rate_hz: 200 given; allowed: at most "
+                               "sampling.rate_hz = 100"));
+}
+
+TEST(Config, CutoffAboveNyquistIsRefused) {
+  const std::string error =
+      only_error(parse_config("[sampling]\nrate_hz = 100\n[filter]\ncutoff_hz = 60.0\n", "n.toml"));
+  EXPECT_THAT(error, HasSubstr("filter.cutoff_hz: 60 given; allowed: below half of "
+                               "sampling.rate_hz (50 Hz)"));
+}
+
+TEST(Config, GpioInCannotBeSimulated) {
+  const std::string error = only_error(
+      parse_config("[sensors]\nsource = \"simulated\"\n[trigger]\nmode = \"gpio-in\"\n", "g.toml"));
+  EXPECT_THAT(error, HasSubstr("trigger.mode: \"gpio-in\" given with sensors.source = "
+                               "\"simulated\""));
+}
+
+TEST(Config, EveryErrorIsReportedInFileOrder) {
+  const ConfigResult result =
+      parse_config("[filter]\norder = 0\n[server]\nmax_clients = 0\nbogus = 1\n", "m.toml");
+  ASSERT_EQ(result.errors.size(), 3u);
+  EXPECT_EQ(result.errors[0].key, "filter.order");
+  EXPECT_EQ(result.errors[0].line, 2u);
+  EXPECT_EQ(result.errors[1].key, "server.max_clients");
+  EXPECT_EQ(result.errors[1].line, 4u);
+  EXPECT_EQ(result.errors[2].key, "server.bogus");
+  EXPECT_EQ(result.errors[2].line, 5u);
+}
+
+TEST(Config, SyntaxErrorNamesTheLine) {
+  const std::string error = only_error(parse_config("[sampling]\nrate_hz = = 3\n", "x.toml"));
+  EXPECT_THAT(error, HasSubstr("x.toml:2:"));
+  EXPECT_THAT(error, HasSubstr("not valid TOML"));
+}
+
+TEST(Config, MissingFileSaysSo) {
+  const std::string error = only_error(load_config("/nonexistent/omegad.toml"));
+  EXPECT_THAT(error, HasSubstr("/nonexistent/omegad.toml: (file): cannot open: No such file"));
+}
+
+TEST(Config, SectionThatIsNotATableIsRefused) {
+  const std::string error = only_error(parse_config("sampling = 1000\n", "s.toml"));
+  EXPECT_THAT(error, HasSubstr("s.toml:1:12: sampling: 1000 given (an integer); allowed: a table "
+                               "[sampling]"));
+}
+
+}  // namespace
+}  // namespace omega::service

@@ -1,0 +1,163 @@
+// Request parsing and OMEGA encoding: what the protocol document promises.
+#include "omegad/protocol.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace omega::service {
+namespace {
+
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+std::string error_of(std::string_view line) {
+  const RequestParse parse = parse_request(line, 1000.0);
+  EXPECT_FALSE(parse.request.has_value()) << line;
+  return parse.error;
+}
+
+TEST(Request, EachCommandParses) {
+  EXPECT_EQ(parse_request(R"({"cmd":"version"})", 1000).request->kind, Request::Kind::kVersion);
+  EXPECT_EQ(parse_request(R"({"cmd":"status"})", 1000).request->kind, Request::Kind::kStatus);
+  EXPECT_EQ(parse_request(R"({"cmd":"get"})", 1000).request->kind, Request::Kind::kGet);
+  EXPECT_EQ(parse_request(R"({"cmd":"unwatch"})", 1000).request->kind, Request::Kind::kUnwatch);
+  const Request watch =
+      *parse_request(R"( {"cmd":"watch","rate_hz":12.5,"raw":true} )", 1000).request;
+  EXPECT_EQ(watch.kind, Request::Kind::kWatch);
+  EXPECT_DOUBLE_EQ(*watch.rate_hz, 12.5);
+  EXPECT_TRUE(watch.raw);
+  const Request every = *parse_request(R"({"cmd":"watch"})", 1000).request;
+  EXPECT_FALSE(every.rate_hz.has_value()) << "no rate means every pair";
+  EXPECT_FALSE(every.raw);
+}
+
+TEST(Request, ErrorsSayWhatWasWrong) {
+  EXPECT_THAT(error_of("hello"), HasSubstr("malformed request: not valid JSON"));
+  EXPECT_THAT(error_of("[1,2]"), HasSubstr("request [1,2] is not a JSON object"));
+  EXPECT_THAT(error_of(R"({"command":"get"})"), HasSubstr("request has no \"cmd\" string"));
+  EXPECT_THAT(
+      error_of(R"({"cmd":"gte"})"),
+      HasSubstr("unknown cmd \"gte\"; cmd is one of: version, status, get, watch, unwatch"));
+  EXPECT_THAT(error_of(R"({"cmd":"watch","rate":10})"),
+              HasSubstr("unknown key \"rate\" for cmd \"watch\"; allowed keys: cmd, rate_hz, raw"));
+  EXPECT_THAT(error_of(R"({"cmd":"get","rate_hz":10})"), HasSubstr("unknown key \"rate_hz\""));
+  EXPECT_THAT(error_of(R"({"cmd":"watch","rate_hz":0})"),
+              HasSubstr("rate_hz 0 is not allowed; allowed: a number > 0 and <= 1000"));
+  EXPECT_THAT(error_of(R"({"cmd":"watch","rate_hz":1001})"), HasSubstr("rate_hz 1001"));
+  EXPECT_THAT(error_of(R"({"cmd":"watch","rate_hz":"10"})"), HasSubstr("rate_hz \"10\""));
+  EXPECT_THAT(error_of(R"({"cmd":"watch","raw":1})"),
+              HasSubstr("raw 1 is not allowed; allowed: true or false"));
+}
+
+TEST(Request, BinaryGarbageIsAnErrorWithValidUtf8) {
+  const std::string garbage("{\"cmd\":\"\xff\xfe\"}");
+  const std::string error = encode_error(error_of(garbage));
+  EXPECT_FALSE(json::parse(error, nullptr, false).is_discarded()) << "the ERROR must be valid JSON";
+}
+
+PublishedSample full_sample() {
+  PublishedSample s;
+  s.seq = 42;
+  s.t_mono_ns = 5'000'000'000;
+  s.omega = 1.25;
+  s.sigma = 0.002;
+  s.omega_c = 1.2;
+  s.omega_t = 1.3;
+  s.alpha = -0.5;
+  s.gyro = {{{0.0, 1.24, 0.0}, {0.01, 1.26, -0.01}}};
+  s.flags = kFlagSynced | kFlagConverged;
+  return s;
+}
+
+json encode(const PublishedSample& s, bool raw, std::uint64_t dropped = 0) {
+  fmt::memory_buffer buffer;
+  encode_omega_open(s, 1'700'000'000'000'000'000 - s.t_mono_ns, raw, buffer);
+  close_message(buffer, dropped);
+  const std::string text(buffer.data(), buffer.size());
+  EXPECT_EQ(text.back(), '\n');
+  EXPECT_EQ(text.find('\n'), text.size() - 1) << "one line per message";
+  return json::parse(text);
+}
+
+TEST(Omega, CarriesEveryDocumentedField) {
+  const json m = encode(full_sample(), false);
+  EXPECT_EQ(m["class"], "OMEGA");
+  EXPECT_EQ(m["seq"], 42);
+  EXPECT_EQ(m["t_mono_ns"], 5'000'000'000);
+  EXPECT_EQ(m["time"], "2023-11-14T22:13:20.000Z");
+  EXPECT_DOUBLE_EQ(m["omega"].get<double>(), 1.25);
+  EXPECT_DOUBLE_EQ(m["sigma"].get<double>(), 0.002);
+  EXPECT_DOUBLE_EQ(m["omega_c"].get<double>(), 1.2);
+  EXPECT_DOUBLE_EQ(m["omega_t"].get<double>(), 1.3);
+  EXPECT_DOUBLE_EQ(m["alpha"].get<double>(), -0.5);
+  ASSERT_EQ(m["gyro"].size(), 2u);
+  EXPECT_DOUBLE_EQ(m["gyro"][1][2].get<double>(), -0.01);
+  EXPECT_EQ(m["flags"], json::array({"synced", "converged"}));
+  EXPECT_FALSE(m.contains("raw"));
+  EXPECT_FALSE(m.contains("truth"));
+  EXPECT_FALSE(m.contains("dropped"));
+}
+
+TEST(Omega, MissingValuesAreOmittedNotZero) {
+  PublishedSample s = full_sample();
+  s.omega_c = kMissing;
+  s.gyro[1][0] = kMissing;
+  s.flags = kFlagGated | kFlagFault;
+  const json m = encode(s, false);
+  EXPECT_FALSE(m.contains("omega_c"));
+  EXPECT_FALSE(m.contains("gyro")) << "a partly missing gyro pair is left out whole";
+  EXPECT_TRUE(m.contains("omega"));
+  EXPECT_EQ(m["flags"], json::array({"gated", "fault"}));
+}
+
+TEST(Omega, RawAndTruthAndDropped) {
+  PublishedSample s = full_sample();
+  s.raw_valid = true;
+  s.raw_accel = {{{0.1, 9.8, 0.2}, {0.3, 9.7, 0.4}}};
+  s.raw_gyro = {{{0.0, 1.0, 0.0}, {0.0, 1.1, 0.0}}};
+  s.temperature_c = {25.5, 26.0};
+  s.counts = {{{1, 2, 3, 4, 5, 6, 7, 0}, {-1, -2, -3, -4, -5, -6, -7, 0}}};
+  s.fsync = {1, 1};
+  s.read_done_ns = {5'000'100'000, 5'000'500'000};
+  s.truth_omega = 1.2501;
+  s.truth_alpha = -0.49;
+  const json m = encode(s, true, 17);
+  EXPECT_DOUBLE_EQ(m["raw"]["accel"][1][1].get<double>(), 9.7);
+  EXPECT_EQ(m["raw"]["counts"][1][6], -7);
+  EXPECT_EQ(m["raw"]["fsync"], json::array({1, 1}));
+  EXPECT_EQ(m["raw"]["read_done_ns"][1], 5'000'500'000);
+  EXPECT_DOUBLE_EQ(m["raw"]["temperature_c"][0].get<double>(), 25.5);
+  EXPECT_DOUBLE_EQ(m["truth"]["omega"].get<double>(), 1.2501);
+  EXPECT_DOUBLE_EQ(m["truth"]["alpha"].get<double>(), -0.49);
+  EXPECT_EQ(m["dropped"], 17);
+  EXPECT_FALSE(encode(s, false).contains("raw")) << "raw only when asked for";
+}
+
+TEST(Omega, TimeHasMillisecondsInUtc) {
+  fmt::memory_buffer out;
+  append_utc_time(out, 1'700'000'000'123'999'999);
+  EXPECT_EQ(std::string(out.data(), out.size()), "2023-11-14T22:13:20.123Z");
+}
+
+TEST(Omega, EveryFlagHasAName) {
+  fmt::memory_buffer out;
+  append_flags(out, (1u << kSampleFlagCount) - 1);
+  const json flags = json::parse(std::string(out.data(), out.size()));
+  ASSERT_EQ(flags.size(), static_cast<std::size_t>(kSampleFlagCount));
+  for (const auto& name : flags) EXPECT_NE(name, "unknown");
+}
+
+TEST(Protocol, VersionAndError) {
+  const json version = json::parse(encode_version("1.2.3"));
+  EXPECT_EQ(version["class"], "VERSION");
+  EXPECT_EQ(version["release"], "1.2.3");
+  EXPECT_EQ(version["proto"], kProtocolVersion);
+  const json error = json::parse(encode_error("a \"quoted\" thing\n"));
+  EXPECT_EQ(error["class"], "ERROR");
+  EXPECT_EQ(error["message"], "a \"quoted\" thing\n");
+}
+
+}  // namespace
+}  // namespace omega::service
