@@ -15,3 +15,8 @@ target_link_libraries(omega_service
   PUBLIC omega_core omega_drivers tomlplusplus::tomlplusplus spdlog::spdlog
          nlohmann_json::nlohmann_json PkgConfig::SYSTEMD Threads::Threads
   PRIVATE omega_warnings)
+
+add_executable(omegactl omegactl/connection.cpp omegactl/view.cpp omegactl/main.cpp)
+target_include_directories(omegactl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(omegactl PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")
+target_link_libraries(omegactl PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_warnings)

@@ -1,0 +1,104 @@
+#include "omegactl/connection.hpp"
+
+#include <fmt/format.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+
+namespace omega::ctl {
+
+std::string default_socket_path() {
+  if (const char* env = std::getenv("OMEGAD_SOCKET"); env != nullptr && *env != '\0') return env;
+  return "/run/omegad/omegad.sock";
+}
+
+std::string describe_connect_error(const std::string& path, int error_number) {
+  switch (error_number) {
+    case ENOENT:
+      return fmt::format(
+          "cannot connect to {}: no such file; is omegad running? systemctl "
+          "status omegad (or pass --socket / set OMEGAD_SOCKET)",
+          path);
+    case ECONNREFUSED:
+      return fmt::format(
+          "cannot connect to {}: connection refused; the socket is left over and "
+          "omegad is not running: systemctl status omegad",
+          path);
+    case EACCES:
+      return fmt::format(
+          "cannot connect to {}: permission denied; join the omegad group (sudo "
+          "usermod -aG omegad $USER, then log in again)",
+          path);
+    case ENOTSOCK: return fmt::format("cannot connect to {}: not a socket; check --socket", path);
+    default: return fmt::format("cannot connect to {}: {}", path, std::strerror(error_number));
+  }
+}
+
+Connection::Connection(const std::string& path) : path_(path) {
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  if (path.size() >= sizeof(address.sun_path)) {
+    throw ConnectError(
+        fmt::format("cannot connect to {}: the path is longer than a Unix socket "
+                    "address allows ({} characters)",
+                    path, sizeof(address.sun_path) - 1));
+  }
+  std::memcpy(address.sun_path, path.c_str(), path.size() + 1);
+  fd_ = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) throw ConnectError(fmt::format("socket(): {}", std::strerror(errno)));
+  if (connect(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    const int err = errno;
+    close(fd_);
+    fd_ = -1;
+    throw ConnectError(describe_connect_error(path, err));
+  }
+}
+
+Connection::~Connection() {
+  if (fd_ >= 0) close(fd_);
+}
+
+void Connection::send_line(const std::string& line) {
+  const std::string text = line + "\n";
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = send(fd_, text.data() + done, text.size() - done, MSG_NOSIGNAL);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw std::runtime_error(fmt::format("sending to {}: {}", path_, std::strerror(errno)));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+std::optional<std::string> Connection::read_line(int timeout_ms) {
+  for (;;) {
+    if (const auto newline = buffer_.find('\n'); newline != std::string::npos) {
+      std::string line = buffer_.substr(0, newline);
+      buffer_.erase(0, newline + 1);
+      return line;
+    }
+    pollfd p{fd_, POLLIN, 0};
+    const int ready = poll(&p, 1, timeout_ms);
+    if (ready < 0) {
+      if (errno == EINTR) return std::nullopt;  // let the caller look at its stop flag
+      throw std::runtime_error(fmt::format("poll: {}", std::strerror(errno)));
+    }
+    if (ready == 0) return std::nullopt;
+    char chunk[16384];
+    const ssize_t n = read(fd_, chunk, sizeof chunk);
+    if (n < 0) {
+      if (errno == EINTR) return std::nullopt;
+      throw std::runtime_error(fmt::format("reading from {}: {}", path_, std::strerror(errno)));
+    }
+    if (n == 0) throw std::runtime_error(fmt::format("omegad closed the connection on {}", path_));
+    buffer_.append(chunk, static_cast<std::size_t>(n));
+  }
+}
+
+}  // namespace omega::ctl

@@ -1,0 +1,44 @@
+// omegactl's side of the socket: connect with an error that says what to do,
+// send a request line, read reply lines.
+#pragma once
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace omega::ctl {
+
+/// The socket omegactl uses when --socket is not given: $OMEGAD_SOCKET, else
+/// the packaged daemon's /run/omegad/omegad.sock.
+std::string default_socket_path();
+
+/// Thrown with a message that names the socket, the problem and the fix.
+class ConnectError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// What to tell a user for a connect() errno on `path`.
+std::string describe_connect_error(const std::string& path, int error_number);
+
+class Connection {
+ public:
+  explicit Connection(const std::string& path);
+  ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  /// Sends one request; a newline is appended.
+  void send_line(const std::string& line);
+  /// The next line, or nullopt on timeout (timeout_ms < 0 waits for ever).
+  /// Throws std::runtime_error when the daemon closes the connection.
+  std::optional<std::string> read_line(int timeout_ms);
+  [[nodiscard]] const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::string buffer_;
+};
+
+}  // namespace omega::ctl

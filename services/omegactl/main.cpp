@@ -1,0 +1,195 @@
+// omegactl: ask omegad for its status, the latest omega, or watch it live.
+#include <fmt/format.h>
+#include <unistd.h>
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+#include <nlohmann/json.hpp>
+
+#include "omegactl/connection.hpp"
+#include "omegactl/view.hpp"
+
+#ifndef OMEGA_RELEASE
+#define OMEGA_RELEASE "unknown"
+#endif
+
+namespace {
+
+using nlohmann::json;
+using omega::ctl::Connection;
+
+constexpr int kReplyTimeoutMs = 3000;
+constexpr double kRadToDeg = 57.29577951308232;
+
+volatile std::sig_atomic_t g_stop = 0;
+
+void on_stop_signal(int) {
+  g_stop = 1;
+}
+
+/// Reads until a message of class `cls` (or an ERROR) arrives.
+json await(Connection& connection, std::string_view cls, bool echo_raw = false) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(kReplyTimeoutMs);
+  while (std::chrono::steady_clock::now() < deadline && g_stop == 0) {
+    const auto line = connection.read_line(200);
+    if (!line) continue;
+    json message = json::parse(*line, nullptr, false);
+    if (message.is_discarded() || !message.is_object()) continue;
+    const std::string got = message.value("class", "");
+    if (got == "ERROR") throw std::runtime_error("omegad: " + message.value("message", *line));
+    if (got == cls) {
+      if (echo_raw) std::printf("%s\n", line->c_str());
+      return message;
+    }
+  }
+  throw std::runtime_error(
+      fmt::format("no {} from omegad on {} within {} ms", cls, connection.path(), kReplyTimeoutMs));
+}
+
+int command_status(const std::string& socket, bool raw) {
+  Connection connection(socket);
+  await(connection, "VERSION");
+  connection.send_line(R"({"cmd":"status"})");
+  const json status = await(connection, "STATUS", raw);
+  if (!raw) std::fputs(omega::ctl::format_status(status).c_str(), stdout);
+  return 0;
+}
+
+int command_get(const std::string& socket, bool raw) {
+  Connection connection(socket);
+  await(connection, "VERSION");
+  connection.send_line(R"({"cmd":"get"})");
+  const json omega = await(connection, "OMEGA", raw);
+  if (!raw) std::printf("%s\n", omega::ctl::format_omega(omega).c_str());
+  return 0;
+}
+
+int command_version(const std::string& socket) {
+  Connection connection(socket);
+  const json version = await(connection, "VERSION");
+  std::printf("omegactl %s; omegad %s (protocol %d) on %s\n", OMEGA_RELEASE,
+              version.value("release", "?").c_str(), version.value("proto", 0), socket.c_str());
+  return 0;
+}
+
+struct WatchOptions {
+  double rate_hz = 0.0;  ///< 0: every pair
+  bool raw = false;
+  bool json = false;
+  long long count = 0;       ///< 0: until interrupted
+  double range_degps = 0.0;  ///< 0: follow the largest |omega| seen
+};
+
+int command_watch(const std::string& socket, const WatchOptions& options) {
+  Connection connection(socket);
+  json request = {{"cmd", "watch"}};
+  if (options.rate_hz > 0.0) request["rate_hz"] = options.rate_hz;
+  if (options.raw) request["raw"] = true;
+  await(connection, "VERSION");
+  connection.send_line(request.dump());
+
+  const bool live = !options.json && isatty(STDOUT_FILENO) != 0;
+  std::deque<std::chrono::steady_clock::time_point> arrivals;
+  double pair_rate = 0.0;
+  double range = options.range_degps;
+  long long received = 0;
+  std::string last_fault;
+  auto last_status = std::chrono::steady_clock::now();
+  while (g_stop == 0 && (options.count == 0 || received < options.count)) {
+    const auto now = std::chrono::steady_clock::now();
+    if (live && now - last_status > std::chrono::seconds(1)) {
+      connection.send_line(R"({"cmd":"status"})");
+      last_status = now;
+    }
+    const auto line = connection.read_line(200);
+    if (!line) continue;
+    if (options.json) {
+      std::printf("%s\n", line->c_str());
+      std::fflush(stdout);
+    }
+    const json message = json::parse(*line, nullptr, false);
+    if (message.is_discarded() || !message.is_object()) continue;
+    const std::string cls = message.value("class", "");
+    if (cls == "ERROR") {
+      std::fprintf(stderr, "%somegad: %s\n", live ? "\n\n" : "",
+                   message.value("message", "").c_str());
+      continue;
+    }
+    if (cls == "STATUS") {
+      pair_rate = message.value("sampling", json::object()).value("measured_rate_hz", 0.0);
+      continue;
+    }
+    if (cls != "OMEGA") continue;
+    ++received;
+    if (options.json) continue;
+    if (!live) {
+      std::printf("%s\n", omega::ctl::format_omega(message).c_str());
+      std::fflush(stdout);
+      continue;
+    }
+    arrivals.push_back(now);
+    while (!arrivals.empty() && now - arrivals.front() > std::chrono::seconds(1))
+      arrivals.pop_front();
+    const double degps =
+        message.contains("omega") ? message["omega"].get<double>() * kRadToDeg : 0.0;
+    if (options.range_degps <= 0.0) range = std::max({range, std::abs(degps) * 1.1, 10.0});
+    const std::string faults = omega::ctl::fault_flags(message);
+    if (!faults.empty()) last_fault = faults;
+    std::printf("\x1b[2K%s  %s\n\x1b[2K%zu msg/s, %.1f pairs/s%s%s\x1b[1A\r",
+                omega::ctl::format_omega(message).c_str(),
+                omega::ctl::omega_bar(degps, range, 40).c_str(), arrivals.size(), pair_rate,
+                faults.empty() ? "" : "  FAULT: ", faults.c_str());
+    std::fflush(stdout);
+  }
+  if (live) std::printf("\n\n");
+  if (!last_fault.empty() && live) std::printf("last fault seen: %s\n", last_fault.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"omegactl: talk to omegad, the angular-rate daemon"};
+  app.require_subcommand(1);
+  std::string socket = omega::ctl::default_socket_path();
+  app.add_option("-s,--socket", socket,
+                 "omegad's socket (default: $OMEGAD_SOCKET or /run/omegad/omegad.sock)");
+  app.set_version_flag("-V,--version", std::string("omegactl ") + OMEGA_RELEASE);
+
+  bool raw_json = false;
+  auto* status = app.add_subcommand("status", "Sensors, rates, faults, calibration and clients");
+  status->add_flag("--json", raw_json, "Print the STATUS object as sent");
+  auto* get = app.add_subcommand("get", "The latest omega");
+  get->add_flag("--json", raw_json, "Print the OMEGA object as sent");
+  WatchOptions watch_options;
+  auto* watch = app.add_subcommand("watch", "A live view of omega; Ctrl-C stops");
+  watch->add_option("-r,--rate", watch_options.rate_hz, "Messages per second (default: every pair)")
+      ->check(CLI::PositiveNumber);
+  watch->add_flag("--raw", watch_options.raw, "Ask for the raw pair too (shown with --json)");
+  watch->add_flag("--json", watch_options.json, "Pass the JSON lines through, for scripts");
+  watch->add_option("-n,--count", watch_options.count, "Stop after this many OMEGA messages")
+      ->check(CLI::NonNegativeNumber);
+  watch->add_option("--range", watch_options.range_degps, "Bar full scale in deg/s (default: auto)")
+      ->check(CLI::PositiveNumber);
+  auto* version = app.add_subcommand("version", "omegactl's and omegad's versions");
+  CLI11_PARSE(app, argc, argv);
+
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGPIPE, SIG_IGN);
+  try {
+    if (*status) return command_status(socket, raw_json);
+    if (*get) return command_get(socket, raw_json);
+    if (*watch) return command_watch(socket, watch_options);
+    if (*version) return command_version(socket);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "omegactl: %s\n", error.what());
+    return 1;
+  }
+  return 1;
+}
