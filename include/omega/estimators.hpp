@@ -158,6 +158,9 @@ struct DifferentialNoise {
   double filtered_variance = 0;  ///< per-sample variance after the low-pass
   /// One sensor's accelerometer noise per axis after the low-pass, m/s^2.
   double accel_filtered_sigma = 0.0;
+  /// Two-sided PSD of one sensor's accelerometer noise per axis,
+  /// (m/s^2)^2/Hz: a mean over T seconds has variance accel_psd / T.
+  double accel_psd = 0.0;
   /// Samples over which the low-passed noise stays correlated: updates
   /// this far apart carry (nearly) independent noise. 1 when unfiltered.
   int correlation_samples = 1;

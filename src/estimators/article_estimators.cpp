@@ -42,6 +42,7 @@ DifferentialNoise differential_noise(const EstimatorContext& context) {
   n.psd = 2.0 * e.noise_density_mps2_rthz * e.noise_density_mps2_rthz * bandwidth / fs /
           (length * length);
   n.filtered_variance = n.psd * fs * context.filter_noise_gain;
+  n.accel_psd = e.noise_density_mps2_rthz * e.noise_density_mps2_rthz * bandwidth / fs;
   n.accel_filtered_sigma =
       e.noise_density_mps2_rthz * std::sqrt(bandwidth * context.filter_noise_gain);
   // White noise of variance v through a filter with variance gain G has the

@@ -356,12 +356,10 @@ class FusedCore final : public FusedEstimator::Impl {
     const double y1_sigma_total =
         std::sqrt(noise_.filtered_variance + systematic_variance(input.accel1_mps2));
 
-    if (phase_ == Phase::kStart && !input.saturated) {
-      begin(y, y1_sigma_total);
-    } else if (phase_ == Phase::kAcquire && !input.saturated) {
-      acquire(y, dt, y1_sigma_total);
-    } else if (phase_ == Phase::kTrack) {
+    if (phase_ == Phase::kTrack) {
       track(input, y, u, dt, omega_parallel);
+    } else if (!input.saturated) {
+      start_up(input, y, u, dt, y1_sigma_total);
     }
     if (!input.saturated) {
       y_previous_ = y;
@@ -397,101 +395,143 @@ class FusedCore final : public FusedEstimator::Impl {
     return a;
   }
 
-  void begin(const Vec3& y, double y1_sigma_total) {
-    const double squared = -y(0);
-    if (squared < rest_rate(y1_sigma_total) * rest_rate(y1_sigma_total)) {
-      // Compatible with rest: start there, as a gyro is started at rest.
+  /// Before the filter runs: is the body at rest, or moving, and then with
+  /// what rate? Rest is what the stillness test says (three still blocks),
+  /// not what a small centripetal signal suggests: a slow spin looks small
+  /// too. A body seen moving goes through the acquisition fit instead.
+  void start_up(const EstimatorInput& input, const Vec3& y, const Row& u, double dt,
+                double y1_sigma_total) {
+    if (!has_previous_) {
+      acq_ = Acquisition{};
+      acq_.m0 = -y(0);
+      acq_.alpha_previous = raw_alpha(y);
+    } else {
+      accumulate_acquisition(y, dt);
+    }
+    const Verdict verdict = observe_stillness(y, u, input.accel1_mps2);
+    if (verdict == Verdict::kRest) {
+      // At rest: the rate is zero, as a gyro is started at rest, and the
+      // alpha channels read only their own errors.
       const double s0 = config_.initial_rate_sigma_radps;
       ekf_.start(Rates::Zero(), RateCov::Identity() * s0 * s0);
+      if (config_.zero_rate_at_rest) apply_rest();
       phase_ = Phase::kTrack;
       return;
     }
-    phase_ = Phase::kAcquire;
-    acq_ = Acquisition{};
-    acq_.m0 = squared;
-    acq_.alpha_previous = raw_alpha(y);
+    if (phase_ == Phase::kStart && verdict == Verdict::kMoving) phase_ = Phase::kAcquire;
+    if (phase_ == Phase::kAcquire) try_resolve(-y(0), y1_sigma_total);
   }
 
-  /// Finds omega(0) from |omega0 + I(t)|^2 = m(t): linear least squares in
-  /// omega0 for m(t) - m0 - |I|^2 = 2 omega0 . I(t). The constant part of the
-  /// centripetal error cancels in m(t) - m0.
-  void acquire(const Vec3& y, double dt, double y1_sigma_total) {
-    const double squared = -y(0);
-    const double rest = rest_rate(y1_sigma_total);
-    if (squared < rest * rest) {
-      // Near zero rate the sign hardly matters: start there, uncertain.
-      const double var = std::max(squared, 0.0) + y1_sigma_total;
-      ekf_.start(Rates::Zero(), RateCov::Identity() * var);
-      phase_ = Phase::kTrack;
-      return;
-    }
+  /// Acquisition: omega(t) = omega0 + I(t) - b t, I the integral of the
+  /// measured alpha and b its (unknown, constant) error; |omega(t)|^2 =
+  /// m(t) - k, k the unknown offset of the centripetal signal. To first
+  /// order in b,
+  ///   m(t) - m0 - |I|^2 = k' + 2 omega0 . I - 2 t (omega0 . b) - 2 t (I . b),
+  /// linear in (k', omega0, omega0 . b, b): least squares. Estimating b and
+  /// k' keeps the fit honest over windows long enough for alpha to excite
+  /// every direction.
+  void accumulate_acquisition(const Vec3& y, double dt) {
     const Rates a = raw_alpha(y);
     acq_.integral += 0.5 * (a + acq_.alpha_previous) * dt;
     acq_.alpha_previous = a;
     acq_.elapsed_s += dt;
-    const double residual = squared - acq_.m0 - acq_.integral.squaredNorm();
-    acq_.normal += acq_.integral * acq_.integral.transpose();
-    acq_.rhs += residual * acq_.integral;
-    acq_.excursion = std::max(acq_.excursion, acq_.integral.norm());
+    const double t = acq_.elapsed_s;
+    Fit phi;
+    phi(0) = 1.0;
+    phi.template segment<R>(1) = 2.0 * acq_.integral;
+    phi(1 + R) = -2.0 * t;
+    phi.template segment<R>(2 + R) = -2.0 * t * acq_.integral;
+    const double residual = -y(0) - acq_.m0 - acq_.integral.squaredNorm();
+    acq_.normal += phi * phi.transpose();
+    acq_.rhs += residual * phi;
+  }
 
-    const double rho0 = std::sqrt(acq_.m0);
-    const double rho = std::sqrt(squared);
-    const double integral_sigma = std::sqrt(systematic_variance_nominal()) * acq_.elapsed_s +
-                                  std::sqrt(noise_.psd * acq_.elapsed_s);
-    const double magnitude_sigma = y1_sigma_total / (2.0 * std::min(rho0, rho));
-    const bool excited =
-        acq_.excursion > std::max(0.3 * rho0, 6.0 * integral_sigma + 3.0 * magnitude_sigma);
-    if (excited) {
-      Rates omega0;
-      if (solve_initial_rate(magnitude_sigma, omega0)) {
-        Rates now = omega0 + acq_.integral;
-        if (now.norm() > 0.0) now *= rho / now.norm();  // the magnitude is measured directly
-        const double var = magnitude_sigma * magnitude_sigma + integral_sigma * integral_sigma +
-                           config_.initial_rate_sigma_radps * config_.initial_rate_sigma_radps;
-        ekf_.start(now, RateCov::Identity() * var);
+  void try_resolve(double squared, double y1_sigma_total) {
+    Rates omega0;
+    RateCov cov;
+    Rates bias;
+    if (solve_initial_rate(y1_sigma_total, omega0, cov, bias)) {
+      const double floor = config_.initial_rate_sigma_radps;
+      const bool decisive = cov.trace() < R * std::max(0.04 * omega0.squaredNorm(), floor * floor);
+      if (decisive) {
+        const Rates now = omega0 + acq_.integral - bias * acq_.elapsed_s;
+        ekf_.start(now, cov + RateCov::Identity() * floor * floor);
         phase_ = Phase::kTrack;
         return;
       }
     }
     if (acq_.elapsed_s > kAcquireRestartS) {
-      // A steady spin never decides; restart so old integrals do not pile up.
-      const Rates keep = a;
+      // A steady spin never decides; restart so old sums do not pile up.
+      const Rates keep = acq_.alpha_previous;
       acq_ = Acquisition{};
       acq_.m0 = squared;
       acq_.alpha_previous = keep;
     }
   }
 
-  bool solve_initial_rate(double magnitude_sigma, Rates& omega0) const {
-    if constexpr (R == 1) {
-      if (acq_.normal(0, 0) <= 0.0) return false;
-      omega0(0) = acq_.rhs(0) / (2.0 * acq_.normal(0, 0));
-      if (std::abs(omega0(0)) < 0.5 * std::sqrt(acq_.m0)) return false;  // not yet decisive
-      omega0(0) = omega0(0) > 0.0 ? std::sqrt(acq_.m0) : -std::sqrt(acq_.m0);
-      return true;
-    } else {
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(acq_.normal);
-      const Eigen::Vector2d lambda = eig.eigenvalues();  // ascending
-      const Eigen::Matrix2d v = eig.eigenvectors();
-      if (lambda(1) <= 0.0) return false;
-      const double c1 = v.col(1).dot(acq_.rhs) / (2.0 * lambda(1));
-      double c2 = 0.0;
-      if (lambda(0) > 0.1 * lambda(1)) {
-        c2 = v.col(0).dot(acq_.rhs) / (2.0 * lambda(0));
-      } else {
-        const double rest2 = acq_.m0 - c1 * c1;
-        // The unexcited component is known only in magnitude; wait unless it is small.
-        if (rest2 > 9.0 * magnitude_sigma * magnitude_sigma) return false;
+  /// omega0, its covariance (the rate now shares it, to first order) and the
+  /// alpha error b. In kGeneral, a component of omega0 along a direction
+  /// alpha has not excited stays undetermined; it is accepted as zero when
+  /// |omega0|^2 = m0 leaves no room for it, and otherwise the fit waits.
+  bool solve_initial_rate(double y1_sigma_total, Rates& omega0, RateCov& cov, Rates& bias) const {
+    // Samples are correlated over correlation_samples: weight accordingly.
+    const double noise2 =
+        noise_.filtered_variance * static_cast<double>(noise_.correlation_samples);
+    // The sums are those of the linear form in theta = (k', omega0, c, b);
+    // the fit itself keeps c = omega0 . b (a free c would be collinear with
+    // omega0 for a body starting from rest under constant alpha, I ~ t).
+    // Gauss-Newton on p = (k', omega0, b), from p = 0.
+    constexpr int kP = 1 + 2 * R;
+    using Param = Eigen::Matrix<double, kP, 1>;
+    using ParamCov = Eigen::Matrix<double, kP, kP>;
+    Param p = Param::Zero();
+    ParamCov inverse = ParamCov::Zero();
+    for (int iteration = 0; iteration < 4; ++iteration) {
+      const Rates w0 = p.template segment<R>(1);
+      const Rates b = p.template segment<R>(1 + R);
+      Fit theta;
+      theta(0) = p(0);
+      theta.template segment<R>(1) = w0;
+      theta(1 + R) = w0.dot(b);
+      theta.template segment<R>(2 + R) = b;
+      Eigen::Matrix<double, kFit, kP> G = Eigen::Matrix<double, kFit, kP>::Zero();
+      G(0, 0) = 1.0;
+      G.template block<R, R>(1, 1).setIdentity();
+      G.template block<1, R>(1 + R, 1) = b.transpose();
+      G.template block<1, R>(1 + R, 1 + R) = w0.transpose();
+      G.template block<R, R>(2 + R, 1 + R).setIdentity();
+      const ParamCov H = G.transpose() * acq_.normal * G;
+      const Param gradient = G.transpose() * (acq_.rhs - acq_.normal * theta);
+      const Eigen::SelfAdjointEigenSolver<ParamCov> eig(H);
+      const auto& lambda = eig.eigenvalues();
+      if (!(lambda(kP - 1) > 0.0)) return false;
+      // Pseudo-inverse: directions the data do not constrain get a huge
+      // variance instead of a division by (almost) zero.
+      inverse.setZero();
+      for (int i = 0; i < kP; ++i) {
+        const double l = std::max(lambda(i), 1e-12 * lambda(kP - 1));
+        inverse += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / l;
       }
-      omega0 = c1 * v.col(1) + c2 * v.col(0);
-      if (omega0.norm() < 0.5 * std::sqrt(acq_.m0)) return false;
-      omega0 *= std::sqrt(acq_.m0) / omega0.norm();
-      return true;
+      p += inverse * gradient;
     }
-  }
-
-  double systematic_variance_nominal() const {
-    return systematic_variance(Vec3(kStandardGravity, 0.0, 0.0));
+    omega0 = p.template segment<R>(1);
+    bias = p.template segment<R>(1 + R);
+    cov = noise2 * inverse.template block<R, R>(1, 1);
+    if constexpr (R == 2) {
+      const Eigen::SelfAdjointEigenSolver<RateCov> rate_eig(cov);
+      const double worst = rate_eig.eigenvalues()(1);
+      const Rates poor = rate_eig.eigenvectors().col(1);
+      const double well_sq = omega0.squaredNorm() - std::pow(omega0.dot(poor), 2);
+      if (worst > std::max(0.04 * omega0.squaredNorm(), 1e-4)) {
+        const double room = acq_.m0 - p(0) - well_sq;
+        if (room > 3.0 * y1_sigma_total) return false;
+        omega0 -= omega0.dot(poor) * poor;
+        cov += (std::max(room, 0.0) + y1_sigma_total - worst) * poor * poor.transpose();
+      }
+    } else {
+      (void)y1_sigma_total;
+    }
+    return true;
   }
 
   void track(const EstimatorInput& input, const Vec3& y, const Row& u, double dt,
@@ -509,7 +549,8 @@ class FusedCore final : public FusedEstimator::Impl {
       return;
     }
     coast_s_ = 0.0;
-    const bool at_rest = config_.zero_rate_at_rest && observe_stillness(y, u, input.accel1_mps2);
+    const bool at_rest =
+        observe_stillness(y, u, input.accel1_mps2) == Verdict::kRest && config_.zero_rate_at_rest;
     if (dt > 1.5 * nominal_dt) {
       const double gap = dt - nominal_dt;  // alpha interpolated across missed ticks
       const double err = 0.5 * jerk * gap * gap;
@@ -520,10 +561,7 @@ class FusedCore final : public FusedEstimator::Impl {
       const Row u_mid = 0.5 * (u + u_previous_);
       ekf_.predict(dt, y_mid, u_mid, omega_parallel, noise_.psd + config_.rate_model_noise, extra);
     }
-    if (at_rest) {
-      const double r_rate = config_.rest_rate_sigma_radps * config_.rest_rate_sigma_radps;
-      ekf_.update_at_rest(still_.reference_y, still_.reference_u, r_rate, noise_.filtered_variance);
-    }
+    if (at_rest) apply_rest();
     // The low-passed noise is correlated over correlation_samples: updating
     // once per that span, with the filtered variance, uses each independent
     // piece of noise once (updating every sample with R = S / dt would be
@@ -537,12 +575,29 @@ class FusedCore final : public FusedEstimator::Impl {
     }
   }
 
-  /// Block-wise stillness test. A block (still_block_s) is still when every
-  /// channel of y and of a1 stays within a band of kStillRange filtered-noise
-  /// sigmas and the centripetal signal is compatible with rest; the body is
-  /// at rest once still_blocks consecutive blocks are, with block means that
-  /// agree. Returns true at the end of each block that completes such a run.
-  bool observe_stillness(const Vec3& y, const Row& u, const Vec3& accel1) {
+  void apply_rest() {
+    const double r_rate = config_.rest_rate_sigma_radps * config_.rest_rate_sigma_radps;
+    ekf_.update_at_rest(still_.reference_y, still_.reference_u, r_rate, noise_.filtered_variance);
+  }
+
+  enum class Verdict : std::uint8_t {
+    kNone,    ///< inside a block
+    kMoving,  ///< a block ended that was not still
+    kStill,   ///< a still block, not yet enough of them
+    kRest,    ///< a run of still blocks that agree: at rest
+  };
+
+  /// Block-wise stillness test. A block (still_block_s) is still when
+  ///  - every channel of y and of a1 stays within a band of kStillRange
+  ///    per-sample noise sigmas (nothing moves fast inside it),
+  ///  - its mean alpha (y2, y3) is within kStillShift sigmas of zero, the
+  ///    sigma being the calibration residual plus the noise of a block mean
+  ///    (a turning point is not rest: alpha is large there), and
+  ///  - its mean centripetal signal is compatible with rest.
+  /// The body is at rest once still_blocks consecutive blocks are, with
+  /// block means of y and a1 that agree within kStillShift sigmas of a block
+  /// mean's noise (a slow rotation about a non-vertical axis turns a1).
+  Verdict observe_stillness(const Vec3& y, const Row& u, const Vec3& accel1) {
     Stillness& st = still_;
     if (st.count == 0) {
       st.y_min = st.y_max = y;
@@ -556,34 +611,45 @@ class FusedCore final : public FusedEstimator::Impl {
     st.a_max = st.a_max.cwiseMax(accel1);
     st.y_sum += y;
     st.u_sum += u;
-    if (++st.count < block_samples()) return false;
+    if (++st.count < block_samples()) return Verdict::kNone;
 
+    const double block_s = st.count / context_.sample_rate_hz;
     const Vec3 y_mean = st.y_sum / st.count;
     const Row u_mean = st.u_sum / st.count;
     st.count = 0;
     const double sy = std::sqrt(noise_.filtered_variance);
     const double sa = noise_.accel_filtered_sigma;
+    const double sy_mean = std::sqrt(noise_.psd / block_s);
+    const double sa_mean = std::sqrt(noise_.accel_psd / block_s);
+    const double s_alpha = std::sqrt(systematic_variance(accel1) + sy_mean * sy_mean);
     const double rest =
         rest_rate(std::sqrt(noise_.filtered_variance + systematic_variance(accel1)));
     const bool block_still = (st.y_max - st.y_min).maxCoeff() < kStillRange * sy &&
                              (st.a_max - st.a_min).maxCoeff() < kStillRange * sa &&
+                             std::abs(y_mean(1)) < kStillShift * s_alpha &&
+                             std::abs(y_mean(2)) < kStillShift * s_alpha &&
                              -y_mean(0) < rest * rest;
     if (!block_still) {
       st.blocks = 0;
-      return false;
+      return Verdict::kMoving;
     }
+    const double shift = kStillShift * std::sqrt(2.0);  // difference of two means
     const bool agrees =
-        st.blocks > 0 && (y_mean - st.reference_y).cwiseAbs().maxCoeff() < kStillShift * sy &&
+        st.blocks > 0 && (y_mean - st.reference_y).cwiseAbs().maxCoeff() < shift * sy_mean &&
         ((u_mean - st.reference_u).template head<3>() * kStandardGravity).cwiseAbs().maxCoeff() <
-            kStillShift * sa;
+            shift * sa_mean;
     if (!agrees) {
+      // A still block that differs from the run before it: the body moved
+      // between them. It starts a new run.
+      const bool moved = st.blocks > 0;
       st.blocks = 1;
       st.reference_y = y_mean;
       st.reference_u = u_mean;
-      return false;
+      if (moved) return Verdict::kMoving;
+      return config_.still_blocks <= 1 ? Verdict::kRest : Verdict::kStill;
     }
     ++st.blocks;
-    return st.blocks >= config_.still_blocks;
+    return st.blocks >= config_.still_blocks ? Verdict::kRest : Verdict::kStill;
   }
 
   int block_samples() const {
@@ -651,15 +717,19 @@ class FusedCore final : public FusedEstimator::Impl {
   static constexpr double kStillRange = 6.0;
   static constexpr double kStillShift = 3.0;
 
+  static constexpr int kFit = 2 + 2 * R;  ///< k', omega0, omega0 . b, b
+  using Fit = Eigen::Matrix<double, kFit, 1>;
+  using FitCov = Eigen::Matrix<double, kFit, kFit>;
   struct Acquisition {
     double m0 = 0.0;
     double elapsed_s = 0.0;
-    double excursion = 0.0;
     Rates integral = Rates::Zero();
     Rates alpha_previous = Rates::Zero();
-    RateCov normal = RateCov::Zero();
-    Rates rhs = Rates::Zero();
+    FitCov normal = FitCov::Zero();
+    Fit rhs = Fit::Zero();
   };
+  /// A fit that has not decided in this long starts again from the current
+  /// sample (its first-order treatment of b loses accuracy as b t grows).
   static constexpr double kAcquireRestartS = 10.0;
 
   EstimatorContext context_;
