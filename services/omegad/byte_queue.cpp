@@ -14,10 +14,14 @@ void ByteQueue::grow(std::size_t needed) {
   while (size < needed) size *= 2;
   size = std::min(size, capacity_);
   std::vector<char> bigger(size);
-  // Unwrap into the new storage, oldest byte first.
-  const std::size_t first = std::min(size_, ring_.size() - head_);
-  std::memcpy(bigger.data(), ring_.data() + head_, first);
-  std::memcpy(bigger.data() + first, ring_.data(), size_ - first);
+  // Unwrap into the new storage, oldest byte first. An empty ring may have
+  // no storage at all, and memcpy from a null pointer is undefined even for
+  // zero bytes.
+  if (size_ > 0) {
+    const std::size_t first = std::min(size_, ring_.size() - head_);
+    std::memcpy(bigger.data(), ring_.data() + head_, first);
+    std::memcpy(bigger.data() + first, ring_.data(), size_ - first);
+  }
   ring_.swap(bigger);
   head_ = 0;
 }
@@ -29,7 +33,9 @@ bool ByteQueue::push(std::string_view message) {
   const std::size_t tail = (head_ + size_) % ring_.size();
   const std::size_t first = std::min(message.size(), ring_.size() - tail);
   std::memcpy(ring_.data() + tail, message.data(), first);
-  std::memcpy(ring_.data(), message.data() + first, message.size() - first);
+  if (first < message.size()) {
+    std::memcpy(ring_.data(), message.data() + first, message.size() - first);
+  }
   size_ += message.size();
   return true;
 }
