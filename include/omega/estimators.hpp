@@ -39,11 +39,17 @@
 //   the rate as an input (a strapdown integration), so the rate follows
 //   alpha with no lag; the centripetal component is the measurement that pins
 //   |omega_perp|. The differential error of the two sensors is modelled as
-//        y_measured = y_true + Gt * [a1 / g; 1],
-//   a 3x4 matrix per unit |d| whose last column is the differential bias and
-//   whose first three are the differential scale/misalignment (E / |d|)
-//   multiplying the common specific force a1 (gravity plus sensor-1
-//   kinematics); its rows are slow random walks. So
+//        y_measured = y_true + Gt * u,   u = [a1 / g; -|w|^2, y2, y3; 1],
+//   a 3x7 matrix per unit |d|: the last column is the differential bias, the
+//   first three the differential scale/misalignment (E2 - E1) acting on the
+//   common specific force a1 (gravity plus sensor-1 kinematics), the middle
+//   three sensor 2's own scale/misalignment acting on the difference itself
+//   (its centripetal entry is the model's -|w|^2, not the measured y1, whose
+//   noise would otherwise be fitted as a scale error). Its rows are slow
+//   random walks. An alpha row's scale on its own channel is left out: with
+//   the centripetal scale it forms an unobservable pair (alpha x (1 + s)
+//   gives w x (1 + s), which a centripetal scale of -2s hides), along which
+//   an EKF walks; its residual goes into sigma in proportion to |w|. So
 //        state  = [omega_perp components, rows of Gt used],
 //        omega' = alpha_measured - Gt_row * u            (input, per axis)
 //        y1     = -|omega_perp|^2 + Gt_1 * u + noise     (measurement).
@@ -68,8 +74,8 @@
 //     samples really carry at frequencies below the filter's cut-off.
 //   Rate models: kFixedAxis (default) assumes the rotation is about e2, the
 //   article's case (a pendulum, a wheel, a shaft); then the state is
-//   [w2, Gt_1, Gt_3] (15). kGeneral lets omega_perp turn in the plane
-//   perpendicular to d: [w2, w3, Gt_1, Gt_3, Gt_2] (23). In kGeneral the
+//   [w2, Gt_1, Gt_3]. kGeneral lets omega_perp turn in the plane
+//   perpendicular to d: [w2, w3, Gt_1, Gt_3, Gt_2]. In kGeneral the
 //   component of the rate perpendicular to its own direction is observed only
 //   to second order, so for a rotation about a fixed axis kFixedAxis is more
 //   accurate; sigma says so either way.

@@ -318,6 +318,17 @@ class FusedCore final : public FusedEstimator::Impl {
       }
       prior(6) = noise_.bias_sigma * noise_.bias_sigma;
       walk(6) = noise_.bias_drift_rts * noise_.bias_drift_rts;
+      if (row != 0) {
+        // An alpha row's scale on its own channel is not estimated: it and
+        // the centripetal row's scale on -|w|^2 change the model together
+        // (alpha scaled by 1 + s scales w by 1 + s, which -(1 - 2s)|w|^2
+        // hides), so one of the pair is unobservable, and an EKF left to
+        // estimate both walks along it and drifts over minutes. The scale of
+        // -|w|^2 stays, pinned by the centripetal measurement itself; the
+        // alpha channel's residual scale goes into sigma instead (output()).
+        prior(3 + c) = 0.0;
+        walk(3 + c) = 0.0;
+      }
       ekf_.set_row_model(row, prior, walk);
     }
     reset();
@@ -334,7 +345,7 @@ class FusedCore final : public FusedEstimator::Impl {
   bool tracking() const noexcept override { return phase_ == Phase::kTrack; }
 
   Vec3 differential_error_frame(const Vec3& accel1) const noexcept override {
-    const Row u = regressor(context_.frame.to_frame(accel1), Vec3::Zero());
+    const Row u = regressor(context_.frame.to_frame(accel1), Vec3::Zero(), 0.0);
     Vec3 out;
     for (int c = 0; c < 3; ++c) {
       Row row;
@@ -347,7 +358,8 @@ class FusedCore final : public FusedEstimator::Impl {
   Estimate update(const EstimatorInput& input) noexcept override {
     const BaselineFrame& frame = context_.frame;
     const Vec3 y = normalized_difference(input.accel2_mps2 - input.accel1_mps2, frame);
-    const Row u = regressor(frame.to_frame(input.accel1_mps2), y);
+    const double omega_sq = phase_ == Phase::kTrack ? ekf_.rates().squaredNorm() : 0.0;
+    const Row u = regressor(frame.to_frame(input.accel1_mps2), y, omega_sq);
     const double dt = has_previous_ ? input.dt_s : 0.0;
     const double omega_parallel =
         (R == 2 && config_.remove_cross_terms_with_gyro && input.omega_parallel_radps)
@@ -372,9 +384,15 @@ class FusedCore final : public FusedEstimator::Impl {
  private:
   enum class Phase : std::uint8_t { kStart, kAcquire, kTrack };
 
-  static Row regressor(const Vec3& accel1_frame, const Vec3& y) {
+  /// [a1 / g; y; 1], except that the centripetal entry of y is the model's
+  /// -|w|^2, not the measured y1: the measured one would carry the very noise
+  /// it is then compared with (in the y1 update, and through the alpha
+  /// channels' integration), and the filter would learn to explain that
+  /// noise as a scale error, drifting over minutes. The alpha entries have
+  /// no such twin: alpha is an input, its noise enters no measurement.
+  static Row regressor(const Vec3& accel1_frame, const Vec3& y, double omega_perp_sq) {
     Row u;
-    u << accel1_frame / kStandardGravity, y, 1.0;
+    u << accel1_frame / kStandardGravity, -omega_perp_sq, y(1), y(2), 1.0;
     return u;
   }
 
@@ -685,13 +703,17 @@ class FusedCore final : public FusedEstimator::Impl {
       est.omega = signed_rate_about_axis(est.omega_perp, frame);
       est.alpha_perp = frame.to_body(a_frame);
       est.alpha = a_frame(1);
+      // The alpha channel's unestimated scale (the constructor) leaves an
+      // error proportional to the rate; the centripetal measurement pulls
+      // back only part of it.
+      const double sys = kUnestimatedAlphaScaleShare * context_.errors.scale_sigma * w.norm();
       if constexpr (R == 1) {
-        est.sigma = std::sqrt(P(0, 0));
+        est.sigma = std::sqrt(P(0, 0) + sys * sys);
       } else {
         // sigma of the signed magnitude: along the rate's own direction.
         const Eigen::Vector2d n =
             w.norm() > 0.0 ? Eigen::Vector2d(w / w.norm()) : Eigen::Vector2d::UnitX();
-        est.sigma = std::sqrt(n.dot(P * n));
+        est.sigma = std::sqrt(n.dot(P * n) + sys * sys);
       }
       if (est.sigma > config_.converged_sigma_radps) est.flags |= kEstNotConverged;
     }
@@ -715,6 +737,9 @@ class FusedCore final : public FusedEstimator::Impl {
   /// Range (max - min) of a still block, and the largest shift of a block
   /// mean from the first, in filtered-noise sigmas.
   static constexpr double kStillRange = 6.0;
+  /// The part of the alpha channel's scale error that stays in the rate on
+  /// simulated swings (90-99 % coverage from 0.7 to 0.9).
+  static constexpr double kUnestimatedAlphaScaleShare = 0.8;
   static constexpr double kStillShift = 3.0;
 
   static constexpr int kFit = 2 + 2 * R;  ///< k', omega0, omega0 . b, b
