@@ -6,15 +6,25 @@ add_library(omega_service STATIC)
 target_include_directories(omega_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_sources(omega_service PRIVATE
   omegad/byte_queue.cpp
+  omegad/calibration_file.cpp
   omegad/config.cpp
+  omegad/daemon.cpp
   omegad/listen_socket.cpp
   omegad/logging.cpp
+  omegad/notifier.cpp
   omegad/protocol.cpp
+  omegad/realtime.cpp
+  omegad/rig.cpp
+  omegad/sampler.cpp
   omegad/server.cpp)
 target_link_libraries(omega_service
   PUBLIC omega_core omega_drivers tomlplusplus::tomlplusplus spdlog::spdlog
          nlohmann_json::nlohmann_json PkgConfig::SYSTEMD Threads::Threads
   PRIVATE omega_warnings)
+
+add_executable(omegad omegad/main.cpp)
+target_compile_definitions(omegad PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")
+target_link_libraries(omegad PRIVATE omega_service CLI11::CLI11 omega_warnings)
 
 add_executable(omegactl omegactl/connection.cpp omegactl/view.cpp omegactl/main.cpp)
 target_include_directories(omegactl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -118,6 +118,9 @@ struct LogConfig {
 struct SimulationConfig {
   double sensor1_radius_m = 1.77;
   double release_deg = 30.0;
+  /// The arm is held at release_deg from start-up until this long after it,
+  /// so the estimators start on a body at rest, as on a real rig.
+  double release_after_s = 1.0;
   double damping_per_s = 0.01;  ///< viscous damping c: the energy decays as exp(-c t)
   double rerelease_period_s = 60.0;
   std::uint64_t seed = 1;

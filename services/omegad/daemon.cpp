@@ -1,0 +1,503 @@
+#include "omegad/daemon.hpp"
+
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "clock/clock.hpp"
+#include "omega/pipeline.hpp"
+#include "omegad/listen_socket.hpp"
+#include "omegad/logging.hpp"
+#include "omegad/protocol.hpp"
+#include "omegad/publisher.hpp"
+#include "omegad/rig.hpp"
+#include "omegad/sampler.hpp"
+#include "omegad/server.hpp"
+
+namespace omega::service {
+namespace {
+
+using nlohmann::ordered_json;
+
+constexpr MonoNs kHousekeepingPeriodNs = 10'000'000;
+/// No pair for this long (or five tick periods, if longer) is worth a log
+/// line; the watchdog, if any, is already starving.
+constexpr MonoNs kStallWarningNs = kNsPerSecond;
+
+std::string utc_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  fmt::memory_buffer out;
+  append_utc_time(out, static_cast<std::int64_t>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec);
+  return std::string(out.data(), out.size());
+}
+
+std::string plural(std::uint64_t n, std::string_view one, std::string_view many) {
+  return fmt::format("{} {}", n, n == 1 ? one : many);
+}
+
+class Daemon {
+ public:
+  Daemon(Config config, const DaemonOptions& options, std::shared_ptr<spdlog::logger> log)
+      : config_(std::move(config)),
+        options_(options),
+        log_(std::move(log)),
+        start_ns_(clock_.now()),
+        repeats_(static_cast<MonoNs>(config_.log.repeat_interval_s * 1e9)) {
+    if (options_.socket_override) config_.server.socket = *options_.socket_override;
+  }
+
+  ~Daemon() {
+    if (signal_fd_ >= 0) close(signal_fd_);
+  }
+
+  int run();
+
+ private:
+  bool start_up();
+  bool load_initial_calibration(CalibrationSet& set);
+  void post_wanted_calibration();
+  void reload_calibration();
+  void on_signal();
+  void housekeeping(MonoNs now);
+  void watchdog(MonoNs now);
+  void report(MonoNs now);
+  [[nodiscard]] std::string status_line() const;
+  [[nodiscard]] ordered_json status_json() const;
+
+  Config config_;
+  DaemonOptions options_;
+  std::shared_ptr<spdlog::logger> log_;
+  MonotonicClock clock_;
+  Notifier notifier_;
+  MonoNs start_ns_;
+  RepeatLimiter repeats_;
+
+  RigPlan plan_;
+  std::optional<ListenSocket> socket_;
+  std::unique_ptr<Publisher> publisher_ = std::make_unique<Publisher>();
+  std::unique_ptr<SensorRig> rig_;
+  std::unique_ptr<Sampler> sampler_;
+  std::unique_ptr<Server> server_;
+  int signal_fd_ = -1;
+  RealtimeOutcome realtime_;
+
+  CalibrationIdentity calibration_;
+  struct Reload {
+    bool attempted = false;
+    bool ok = false;
+    std::string message;
+    std::string time;
+  } last_reload_;
+  std::unique_ptr<CalibrationUpdate> wanted_;  ///< loaded, waiting for the mailbox
+  CalibrationIdentity wanted_identity_;
+  std::uint64_t generation_ = 0;
+
+  bool ready_ = false;
+  std::uint64_t watchdog_progress_ = 0;
+  std::uint64_t seen_progress_ = 0;
+  MonoNs progress_changed_ns_ = 0;
+  MonoNs last_report_ns_ = 0;
+  std::uint64_t last_report_pairs_ = 0;
+  std::uint64_t last_report_messages_ = 0;
+  double pair_rate_hz_ = 0.0;
+  double message_rate_hz_ = 0.0;
+  AcquisitionCounters last_counters_{};
+  std::string faults_summary_ = "no faults";
+};
+
+int Daemon::run() {
+  log_->info("omegad {} starting (protocol {}), configuration {}", options_.release,
+             kProtocolVersion, config_.source_file.string());
+  try {
+    plan_ = plan_rig(config_);
+  } catch (const RigError& error) {
+    log_->critical("{}", error.what());
+    return kExitConfig;
+  }
+  try {
+    socket_.emplace(ListenSocket::open(config_.server.socket,
+                                       static_cast<mode_t>(config_.server.socket_mode),
+                                       config_.server.socket_group));
+  } catch (const SocketError& error) {
+    log_->critical("{}", error.what());
+    return kExitFailure;
+  }
+  if (socket_->activated()) {
+    log_->info("listening on {} (passed by systemd)", socket_->path());
+  } else {
+    log_->info("listening on {} (mode {:04o}){}", socket_->path(), config_.server.socket_mode,
+               socket_->removed_stale() ? ", after removing a stale socket" : "");
+  }
+  if (!start_up()) return kExitFailure;
+
+  server_->run();
+
+  log_->info("stopping");
+  notifier_.stopping();
+  sampler_->stop();
+  rig_->put_to_sleep();
+  const std::uint64_t pairs = sampler_->progress();
+  sampler_.reset();
+  rig_.reset();  // releases the GPIO line and the bus
+  socket_.reset();
+  log_->info("stopped after {} pairs; sensors asleep, socket removed", pairs);
+  return 0;
+}
+
+bool Daemon::start_up() {
+  CalibrationSet calibration;
+  if (!load_initial_calibration(calibration)) return false;
+  try {
+    rig_ = std::make_unique<SensorRig>(config_, plan_, clock_);
+    log_->info("{}", rig_->describe());
+    rig_->bring_up();
+  } catch (const RigError& error) {
+    log_->critical("{}", error.what());
+    return false;
+  }
+  log_->info(
+      "sensors configured: pairs at {} Hz, chips at {} Hz, read {:.0f} us after each "
+      "strobe, strobe {:.0f} us, at most {:.0f} pairs/s on this bus",
+      config_.sampling.rate_hz, config_.sensors.sample_rate_hz,
+      static_cast<double>(plan_.timing.read_delay_ns) / 1e3,
+      static_cast<double>(plan_.timing.strobe_width_ns) / 1e3, plan_.timing.max_pair_rate_hz);
+
+  PipelineConfig pipeline;
+  pipeline.sample_rate_hz = config_.sampling.rate_hz;
+  pipeline.filter_order = config_.filter.order;
+  pipeline.filter_cutoff_hz = config_.filter.cutoff_hz;
+  pipeline.baseline_m = config_.estimator.baseline_m;
+  pipeline.sign_axis = config_.estimator.sign_axis;
+  pipeline.calibration = calibration;
+  pipeline.estimators.accel_errors.noise_bandwidth_hz = accel_noise_bandwidth_hz(config_.sensors);
+  try {
+    sampler_ = std::make_unique<Sampler>(config_, *rig_, pipeline, *publisher_);
+  } catch (const std::invalid_argument& error) {
+    log_->critical("pipeline: {}", error.what());
+    return false;
+  }
+
+  lock_memory(config_.realtime, realtime_);
+  RealtimeOutcome thread = sampler_->start(calibration_.applied);
+  realtime_.sched_fifo = thread.sched_fifo;
+  realtime_.pinned = thread.pinned;
+  if (!thread.problems.empty()) {
+    realtime_.problems += (realtime_.problems.empty() ? "" : "; ") + thread.problems;
+  }
+  if (!realtime_.problems.empty()) {
+    log_->warn("real-time settings not fully applied, running on without them: {}",
+               realtime_.problems);
+  }
+
+  ServerOptions options;
+  options.release = options_.release;
+  options.max_clients = static_cast<std::size_t>(config_.server.max_clients);
+  options.queue_bytes = static_cast<std::size_t>(config_.server.queue_kib) * 1024;
+  options.stall_timeout_ns = static_cast<MonoNs>(config_.server.stall_timeout_s * 1e9);
+  options.sample_rate_hz = config_.sampling.rate_hz;
+  options.max_rate_hz = config_.output.max_rate_hz;
+  options.repeat_log_interval_ns = static_cast<MonoNs>(config_.log.repeat_interval_s * 1e9);
+  server_ = std::make_unique<Server>(
+      options, *publisher_, [this] { return status_json(); }, log_);
+  server_->listen_on(socket_->release_fd());
+
+  sigset_t mask;
+  sigemptyset(&mask);
+  sigaddset(&mask, SIGTERM);
+  sigaddset(&mask, SIGINT);
+  sigaddset(&mask, SIGHUP);
+  signal_fd_ = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
+  if (signal_fd_ < 0) {
+    log_->critical("signalfd: {}", std::strerror(errno));
+    return false;
+  }
+  server_->add_fd(signal_fd_, [this] { on_signal(); });
+  server_->every(kHousekeepingPeriodNs, [this](MonoNs now) { housekeeping(now); });
+  if (notifier_.watchdog_timeout_ns() > 0) {
+    // Four pings per timeout: one late wake-up never starves the watchdog.
+    server_->every(notifier_.watchdog_timeout_ns() / 4, [this](MonoNs now) { watchdog(now); });
+  }
+  server_->every(static_cast<MonoNs>(config_.server.status_interval_s * 1e9),
+                 [this](MonoNs now) { report(now); });
+  last_report_ns_ = clock_.now();
+  progress_changed_ns_ = last_report_ns_;
+  return true;
+}
+
+bool Daemon::load_initial_calibration(CalibrationSet& set) {
+  calibration_.file = config_.calibration.file;
+  if (config_.calibration.file.empty()) {
+    log_->info("no calibration.file configured: estimates are not flagged \"calibrated\"");
+    return true;
+  }
+  CalibrationLoad load = load_calibration_file(config_.calibration.file, config_);
+  if (load.set) {
+    set = *load.set;
+    calibration_ = load.identity;
+    log_->info("calibration {} ({}, created {}, digest {})", calibration_.file, calibration_.method,
+               calibration_.created_utc, calibration_.digest);
+    return true;
+  }
+  if (load.missing && !config_.calibration.required) {
+    log_->warn("{}; running uncalibrated (calibration.required = false)", load.error);
+    return true;
+  }
+  log_->critical("{}", load.error);
+  return false;
+}
+
+void Daemon::reload_calibration() {
+  notifier_.reloading();
+  last_reload_.attempted = true;
+  last_reload_.time = utc_now();
+  if (config_.calibration.file.empty()) {
+    last_reload_.ok = false;
+    last_reload_.message = "no calibration.file configured; nothing to reload";
+    log_->warn("SIGHUP: {}", last_reload_.message);
+  } else {
+    CalibrationLoad load = load_calibration_file(config_.calibration.file, config_);
+    if (load.set) {
+      wanted_ =
+          std::make_unique<CalibrationUpdate>(CalibrationUpdate{*load.set, true, ++generation_});
+      wanted_identity_ = load.identity;
+      last_reload_.ok = true;
+      last_reload_.message =
+          fmt::format("loaded {} ({}, created {}, digest {})", load.identity.file,
+                      load.identity.method, load.identity.created_utc, load.identity.digest);
+      log_->info("SIGHUP: calibration {}", last_reload_.message);
+      post_wanted_calibration();
+    } else {
+      last_reload_.ok = false;
+      last_reload_.message = load.error + "; keeping the previous calibration";
+      log_->error("SIGHUP: {}", last_reload_.message);
+    }
+  }
+  notifier_.ready(status_line());
+}
+
+void Daemon::post_wanted_calibration() {
+  if (!wanted_) return;
+  CalibrationIdentity identity = wanted_identity_;
+  if (sampler_->post_calibration(wanted_)) calibration_ = identity;
+}
+
+void Daemon::on_signal() {
+  signalfd_siginfo info{};
+  while (read(signal_fd_, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
+    switch (info.ssi_signo) {
+      case SIGTERM:
+      case SIGINT:
+        log_->info("{} from pid {}: stopping", info.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT",
+                   info.ssi_pid);
+        server_->stop();
+        break;
+      case SIGHUP: reload_calibration(); break;
+      default: break;
+    }
+  }
+}
+
+void Daemon::housekeeping(MonoNs now) {
+  sampler_->collect_calibration();
+  post_wanted_calibration();
+  if (!ready_ && sampler_->has_valid_pair()) {
+    ready_ = true;
+    log_->info("ready: first estimate {:.2f} s after start",
+               static_cast<double>(now - start_ns_) / 1e9);
+    notifier_.ready(status_line());
+  }
+  const std::uint64_t progress = sampler_->progress();
+  if (progress != seen_progress_) {
+    seen_progress_ = progress;
+    progress_changed_ns_ = now;
+  } else if (now - progress_changed_ns_ >= std::max(kStallWarningNs, 5 * plan_.tick_period_ns)) {
+    std::uint64_t suppressed = 0;
+    if (repeats_.allow("stalled", now, suppressed)) {
+      log_->error(
+          "no pair for {:.1f} s: the trigger is not ticking or the sampling thread is stuck "
+          "({} acquisition timeouts, {} trigger errors); check the trigger wiring and "
+          "[trigger] in the configuration",
+          static_cast<double>(now - progress_changed_ns_) / 1e9,
+          rig_->acquisition().counters().timeouts, rig_->acquisition().counters().trigger_errors);
+    }
+  }
+}
+
+void Daemon::watchdog(MonoNs) {
+  // Until the first pair the start-up itself is bounded (TimeoutStartSec=);
+  // after it, only a sampling thread that moves keeps the service alive.
+  const std::uint64_t progress = sampler_->progress();
+  if (!ready_ || progress != watchdog_progress_) notifier_.watchdog();
+  watchdog_progress_ = progress;
+}
+
+void Daemon::report(MonoNs now) {
+  const double dt = static_cast<double>(now - last_report_ns_) / 1e9;
+  const AcquisitionCounters c = rig_->acquisition().counters();
+  const std::uint64_t messages = server_->stats().messages_sent;
+  if (dt > 0.0) {
+    pair_rate_hz_ = static_cast<double>(c.pairs - last_counters_.pairs) / dt;
+    message_rate_hz_ = static_cast<double>(messages - last_report_messages_) / dt;
+  }
+  const std::uint64_t failed = c.read_failures[0] + c.read_failures[1] -
+                               last_counters_.read_failures[0] - last_counters_.read_failures[1];
+  const std::uint64_t overruns = c.overruns - last_counters_.overruns;
+  const std::uint64_t misaligned = c.misaligned_pairs - last_counters_.misaligned_pairs;
+  const std::uint64_t missed = c.missed_ticks - last_counters_.missed_ticks;
+  const std::uint64_t recoveries = c.recoveries - last_counters_.recoveries;
+  std::vector<std::string> faults;
+  if (failed > 0) faults.push_back(plural(failed, "failed read", "failed reads"));
+  if (overruns > 0) faults.push_back(plural(overruns, "overrun", "overruns"));
+  if (misaligned > 0) faults.push_back(plural(misaligned, "misaligned pair", "misaligned pairs"));
+  if (missed > 0) faults.push_back(plural(missed, "missed tick", "missed ticks"));
+  if (recoveries > 0) faults.push_back(plural(recoveries, "sensor recovery", "sensor recoveries"));
+  faults_summary_ = faults.empty()
+                        ? "no faults"
+                        : fmt::format("faults in {:.0f} s: {}", dt, fmt::join(faults, ", "));
+  if (!faults.empty()) {
+    std::uint64_t suppressed = 0;
+    if (repeats_.allow("faults", now, suppressed)) {
+      SamplerSnapshot snap;
+      std::string detail;
+      if (sampler_->snapshot(snap)) {
+        for (std::size_t i = 0; i < 2; ++i) {
+          if (snap.sensors[i].last_error[0] != '\0') {
+            detail += fmt::format("; sensor {}: {}", i + 1, snap.sensors[i].last_error.data());
+          }
+        }
+      }
+      log_->warn("{}{}{}", faults_summary_, detail,
+                 suppressed > 0 ? fmt::format(" ({} similar reports suppressed)", suppressed) : "");
+    }
+  }
+  last_counters_ = c;
+  last_report_messages_ = messages;
+  last_report_ns_ = now;
+  if (ready_) notifier_.status(status_line());
+}
+
+std::string Daemon::status_line() const {
+  return fmt::format("{:.1f} pairs/s, {} clients, {}", pair_rate_hz_, server_->stats().connected,
+                     faults_summary_);
+}
+
+ordered_json Daemon::status_json() const {
+  const AcquisitionCounters c = rig_->acquisition().counters();
+  ordered_json s;
+  s["release"] = options_.release;
+  s["proto"] = kProtocolVersion;
+  s["uptime_s"] = static_cast<double>(clock_.now() - start_ns_) / 1e9;
+  s["ready"] = ready_;
+  s["source"] = to_string(config_.sensors.source);
+  s["sampling"] = {{"rate_hz", config_.sampling.rate_hz},
+                   {"measured_rate_hz", pair_rate_hz_},
+                   {"chip_rate_hz", config_.sensors.sample_rate_hz},
+                   {"bus_khz", config_.sensors.bus_khz},
+                   {"max_pair_rate_hz", plan_.timing.max_pair_rate_hz},
+                   {"read_delay_us", static_cast<double>(plan_.timing.read_delay_ns) / 1e3},
+                   {"strobe_width_us", static_cast<double>(plan_.timing.strobe_width_ns) / 1e3},
+                   {"filter_delay_s", sampler_->filter_delay_s()},
+                   {"pairs_estimated", sampler_->progress()},
+                   {"valid_pairs", sampler_->valid_pairs()}};
+  s["output"] = {{"max_rate_hz", config_.output.max_rate_hz}, {"messages_per_s", message_rate_hz_}};
+  s["trigger"] = {{"mode", to_string(config_.trigger.mode)},
+                  {"hardware_synchronous", rig_->trigger().hardware_synchronous()}};
+  s["acquisition"] = {{"ticks", c.ticks},
+                      {"pairs", c.pairs},
+                      {"misaligned_pairs", c.misaligned_pairs},
+                      {"missed_ticks", c.missed_ticks},
+                      {"overruns", c.overruns},
+                      {"sensor_faults", c.sensor_faults},
+                      {"recoveries", c.recoveries},
+                      {"timeouts", c.timeouts},
+                      {"trigger_errors", c.trigger_errors}};
+  s["skew_ns"] = {{"count", c.skew.count},
+                  {"min", c.skew.min_ns},
+                  {"median", c.skew.median_ns},
+                  {"p99", c.skew.p99_ns},
+                  {"max", c.skew.max_ns}};
+  SamplerSnapshot snap;
+  const bool have_snapshot = sampler_->snapshot(snap);
+  ordered_json sensors = ordered_json::array();
+  for (std::size_t i = 0; i < 2; ++i) {
+    ordered_json sensor;
+    sensor["address"] = fmt::format("0x{:02x}", config_.sensors.addresses[i]);
+    sensor["read_failures"] = c.read_failures[i];
+    sensor["not_ready"] = c.not_ready[i];
+    if (have_snapshot) {
+      const SensorSnapshot& n = snap.sensors[i];
+      sensor["healthy"] = n.healthy != 0;
+      sensor["state"] = to_string(static_cast<Mpu9150State>(n.state));
+      sensor["reads"] = n.counters.reads;
+      sensor["bad_transfers"] = n.counters.bad_transfers;
+      sensor["register_checks"] = n.counters.register_checks;
+      sensor["bad_registers"] = n.counters.bad_registers;
+      sensor["resets"] = n.counters.resets;
+      sensor["recoveries"] = n.counters.recoveries;
+      sensor["data_ready_misses"] = n.counters.data_ready_misses;
+      if (n.last_error[0] != '\0') sensor["last_error"] = std::string(n.last_error.data());
+    }
+    sensors.push_back(sensor);
+  }
+  s["sensors"] = sensors;
+  PublishedSample latest;
+  ordered_json estimator = {{"kind", to_string(config_.estimator.kind)}};
+  if (publisher_->latest(latest)) estimator["converged"] = (latest.flags & kFlagConverged) != 0;
+  s["estimator"] = estimator;
+  ordered_json calibration = {{"file", calibration_.file}, {"applied", calibration_.applied}};
+  if (calibration_.applied) {
+    calibration["method"] = calibration_.method;
+    calibration["created_utc"] = calibration_.created_utc;
+    if (!calibration_.identity.empty()) calibration["identity"] = calibration_.identity;
+    calibration["digest"] = calibration_.digest;
+    calibration["loaded_utc"] = calibration_.loaded_utc;
+  }
+  if (last_reload_.attempted) {
+    calibration["last_reload"] = {
+        {"ok", last_reload_.ok}, {"message", last_reload_.message}, {"time", last_reload_.time}};
+  }
+  s["calibration"] = calibration;
+  s["realtime"] = {{"sched_fifo", realtime_.sched_fifo},
+                   {"pinned", realtime_.pinned},
+                   {"memory_locked", realtime_.memory_locked}};
+  if (!realtime_.problems.empty()) s["realtime"]["problems"] = realtime_.problems;
+  if (rig_->simulated()) {
+    const SimulationConfig& sim = config_.simulation;
+    s["simulation"] = {{"profile", "pendulum"},
+                       {"release_deg", sim.release_deg},
+                       {"rerelease_period_s", sim.rerelease_period_s},
+                       {"sensor1_radius_m", sim.sensor1_radius_m},
+                       {"sensor_errors", to_string(sim.sensor_errors)},
+                       {"seed", sim.seed}};
+  }
+  return s;
+}
+
+}  // namespace
+
+void block_daemon_signals() {
+  // A parent may have left them ignored (a shell's background job ignores
+  // SIGINT, nohup SIGHUP); ignored signals never reach a signalfd.
+  for (const int sig : {SIGTERM, SIGINT, SIGHUP}) signal(sig, SIG_DFL);
+  sigset_t mask;
+  sigemptyset(&mask);
+  sigaddset(&mask, SIGTERM);
+  sigaddset(&mask, SIGINT);
+  sigaddset(&mask, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &mask, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+int run_daemon(Config config, const DaemonOptions& options, std::shared_ptr<spdlog::logger> log) {
+  Daemon daemon(std::move(config), options, std::move(log));
+  return daemon.run();
+}
+
+}  // namespace omega::service

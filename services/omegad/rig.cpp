@@ -1,0 +1,314 @@
+#include "omegad/rig.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+
+#include "gpio/fake_gpio.hpp"
+#include "gpio/gpio_errors.hpp"
+#include "gpio/gpio_out_trigger.hpp"
+#include "gpio/timer_trigger.hpp"
+#include "gpio/trigger_factory.hpp"
+#include "i2c/fake_i2c_bus.hpp"
+#include "i2c/i2c_timing.hpp"
+#include "i2c/linux_i2c_bus.hpp"
+#include "mpu9150/fake_mpu9150.hpp"
+#include "omega/sim/imu_errors.hpp"
+#include "omega/sim/pendulum.hpp"
+#include "omega/sim/rig.hpp"
+#include "omega/sim/signal_source.hpp"
+
+namespace omega::service {
+namespace {
+
+/// Kernel and adapter cost of one i2c-dev transfer on a Pi, added to the wire
+/// time when planning (docs/performance.md: an assumption to measure on the target).
+constexpr MonoNs kLinuxTransferOverheadNs = 25'000;
+/// How late a sleep on the fake bus wakes on an ordinary desktop thread.
+constexpr MonoNs kSimulatedTransferOverheadNs = 60'000;
+/// How late the sampling thread may wake: SCHED_FIFO on a Pi, or an ordinary thread.
+constexpr MonoNs kRealtimeWakeLatencyNs = 100'000;
+constexpr MonoNs kOrdinaryWakeLatencyNs = 500'000;
+
+/// -3 dB bandwidths of DLPF_CFG 0..6 (RM-MPU-9150A section 4.3), accelerometer and gyro.
+constexpr std::array<double, 7> kAccelDlpfHz{260, 184, 94, 44, 21, 10, 5};
+constexpr std::array<double, 7> kGyroDlpfHz{256, 188, 98, 42, 20, 10, 5};
+
+ClockSource clock_source(ClockSourceKind kind) {
+  switch (kind) {
+    case ClockSourceKind::kInternal: return ClockSource::kInternal8MHz;
+    case ClockSourceKind::kPllGyroX: return ClockSource::kPllGyroX;
+    case ClockSourceKind::kExternal32k: return ClockSource::kPllExternal32kHz;
+    case ClockSourceKind::kExternal19M: return ClockSource::kPllExternal19MHz;
+  }
+  return ClockSource::kPllGyroX;
+}
+
+TriggerMode trigger_mode(TriggerKind kind) {
+  switch (kind) {
+    case TriggerKind::kGpioOut: return TriggerMode::kGpioOut;
+    case TriggerKind::kGpioIn: return TriggerMode::kGpioIn;
+    case TriggerKind::kTimer: return TriggerMode::kTimer;
+  }
+  return TriggerMode::kTimer;
+}
+
+PeriodicTiming periodic_timing(const RigPlan& plan) {
+  // Half a period late still makes the tick; later than that it is counted
+  // missed rather than crowding the next one.
+  return PeriodicTiming{.period_ns = plan.tick_period_ns,
+                        .first_tick_ns = 0,
+                        .max_lateness_ns = plan.tick_period_ns / 2,
+                        .stop_poll_ns = kDefaultStopPollNs};
+}
+
+double noise_bandwidth(double dlpf_hz, double sample_rate_hz) {
+  return std::min(dlpf_hz * kPi / 2.0, sample_rate_hz / 2.0);
+}
+
+/// The simulated rig's trigger fault: no ticks over [from, until), as if the
+/// strobe or the timer behind it had stopped; ticks resume afterwards (the
+/// inner trigger then reports the ones it lost as missed).
+class StallingTrigger final : public Trigger {
+ public:
+  StallingTrigger(std::unique_ptr<Trigger> inner, Clock& clock, MonoNs from, MonoNs until)
+      : inner_(std::move(inner)), clock_(clock), from_(from), until_(until) {}
+
+  WaitResult wait(Tick& tick, MonoNs timeout_ns) noexcept override {
+    const MonoNs now = clock_.now();
+    if (now >= from_ && now < until_) {
+      const MonoNs deadline = std::min(until_, now + timeout_ns);
+      while (clock_.now() < deadline) {
+        if (stopped_.load(std::memory_order_acquire)) return WaitResult::kStopped;
+        clock_.sleep_until(std::min(deadline, clock_.now() + kDefaultStopPollNs));
+      }
+      if (clock_.now() < until_) return WaitResult::kTimeout;
+    }
+    return inner_->wait(tick, timeout_ns);
+  }
+  void stop() noexcept override {
+    stopped_.store(true, std::memory_order_release);
+    inner_->stop();
+  }
+  [[nodiscard]] bool hardware_synchronous() const noexcept override {
+    return inner_->hardware_synchronous();
+  }
+  [[nodiscard]] TriggerMode mode() const noexcept override { return inner_->mode(); }
+
+ private:
+  std::unique_ptr<Trigger> inner_;
+  Clock& clock_;
+  MonoNs from_;
+  MonoNs until_;
+  std::atomic<bool> stopped_{false};
+};
+
+}  // namespace
+
+double accel_noise_bandwidth_hz(const SensorsConfig& sensors) {
+  return noise_bandwidth(kAccelDlpfHz[static_cast<std::size_t>(sensors.dlpf_cfg)],
+                         sensors.sample_rate_hz);
+}
+
+double gyro_noise_bandwidth_hz(const SensorsConfig& sensors) {
+  return noise_bandwidth(kGyroDlpfHz[static_cast<std::size_t>(sensors.dlpf_cfg)],
+                         sensors.sample_rate_hz);
+}
+
+RigPlan plan_rig(const Config& config) {
+  RigPlan plan;
+  const int gyro_rate = config.sensors.dlpf_cfg == 0 ? 8000 : 1000;
+  for (std::size_t i = 0; i < 2; ++i) {
+    Mpu9150Config& c = plan.sensors[i];
+    c.address = config.sensors.addresses[i];
+    c.clock_source = clock_source(config.sensors.clock_source);
+    c.sample_rate_div = static_cast<std::uint8_t>(gyro_rate / config.sensors.sample_rate_hz - 1);
+    c.dlpf_cfg = static_cast<std::uint8_t>(config.sensors.dlpf_cfg);
+    c.accel_range = config.sensors.accel_range;
+    c.gyro_range = config.sensors.gyro_range;
+    c.magnetometer = config.sensors.magnetometer;
+    if (const std::string problem = validate(c); !problem.empty()) {
+      throw RigError(fmt::format("sensor {} (0x{:02x}): {}", i + 1, c.address, problem));
+    }
+  }
+  plan.tick_period_ns = kNsPerSecond / config.sampling.rate_hz;
+  plan.sample_period_ns = kNsPerSecond / config.sensors.sample_rate_hz;
+
+  const bool simulated = config.sensors.source == SensorSource::kSimulated;
+  const FakeBusTiming wire{static_cast<std::uint32_t>(config.sensors.bus_khz) * 1000u, 0};
+  const MonoNs overhead = simulated ? kSimulatedTransferOverheadNs : kLinuxTransferOverheadNs;
+  const std::size_t block = plan_configuration(plan.sensors[0]).block_length;
+  plan.timing = plan_sync_timing(
+      SyncTimingInput{.tick_period_ns = plan.tick_period_ns,
+                      .sample_period_ns = plan.sample_period_ns,
+                      .read_ns = wire.bits_ns(i2c_timing::read_block_bits(block)) + overhead,
+                      .service_ns = 2 * (wire.bits_ns(i2c_timing::read_byte_bits()) + overhead),
+                      .wake_latency_ns = config.realtime.sched_fifo ? kRealtimeWakeLatencyNs
+                                                                    : kOrdinaryWakeLatencyNs});
+  if (!plan.timing.feasible) {
+    throw RigError(fmt::format("sampling.rate_hz = {} does not fit: {}", config.sampling.rate_hz,
+                               plan.timing.problem));
+  }
+  plan.acquisition =
+      AcquisitionConfig{.read_delay_ns = plan.timing.read_delay_ns,
+                        .tick_timeout_ns = std::max<MonoNs>(20 * plan.tick_period_ns, 100'000'000),
+                        .tick_period_ns = plan.tick_period_ns,
+                        .sample_period_ns = plan.sample_period_ns};
+  return plan;
+}
+
+SensorRig::SensorRig(const Config& config, const RigPlan& plan, Clock& clock)
+    : simulated_(config.sensors.source == SensorSource::kSimulated),
+      sample_offset_ns_(plan.timing.read_delay_ns - plan.sample_period_ns / 2),
+      sign_axis_(config.estimator.sign_axis.normalized()) {
+  if (simulated_) {
+    build_simulated(config, plan, clock);
+  } else {
+    build_hardware(config, plan, clock);
+  }
+  for (std::size_t i = 0; i < 2; ++i) {
+    sensors_[i] = std::make_unique<Mpu9150>(*bus_, clock, plan.sensors[i]);
+  }
+  try {
+    acquisition_ = std::make_unique<SyncAcquisition>(*trigger_, *sensors_[0], *sensors_[1], clock,
+                                                     plan.acquisition);
+  } catch (const std::invalid_argument& error) {
+    throw RigError(fmt::format("acquisition: {}", error.what()));
+  }
+}
+
+SensorRig::~SensorRig() = default;
+
+void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock& clock) {
+  const SimulationConfig& s = config.simulation;
+  sim::PendulumParams pendulum = sim::article_pendulum(s.release_deg, s.damping_per_s);
+  pendulum.release_period_s = s.rerelease_period_s;
+  sim::Rig rig;
+  rig.sensors[0].position = Vec3(-s.sensor1_radius_m, 0.0, 0.0);
+  rig.sensors[1].position = rig.sensors[0].position + config.estimator.baseline_m;
+  std::array<sim::ImuErrors, 2> errors{};
+  switch (s.sensor_errors) {
+    case SimErrors::kResidual:
+      errors = sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), s.seed);
+      break;
+    case SimErrors::kNoise:
+      errors = {sim::ImuErrors::datasheet_noise(), sim::ImuErrors::datasheet_noise()};
+      break;
+    case SimErrors::kNone: errors = {sim::ImuErrors::ideal(), sim::ImuErrors::ideal()}; break;
+  }
+  const sim::SourceNoise noise{.seed = s.seed,
+                               .accel_bandwidth_hz = accel_noise_bandwidth_hz(config.sensors),
+                               .gyro_bandwidth_hz = gyro_noise_bandwidth_hz(config.sensors)};
+  try {
+    sim::check_rig(rig);
+    motion_ = std::make_shared<const sim::PendulumMotion>(pendulum);
+    // Sim time 0 is the first release: held until then, the arm is at rest
+    // while the chips come up and the estimators start, and a user sees the
+    // swing begin.
+    sources_ = sim::make_sources(motion_, rig, errors, noise,
+                                 clock.now() + static_cast<MonoNs>(s.release_after_s * 1e9));
+  } catch (const std::exception& error) {
+    throw RigError(fmt::format("simulation: {}", error.what()));
+  }
+
+  auto bus = std::make_unique<FakeI2cBus>(
+      clock, FakeBusTiming{static_cast<std::uint32_t>(config.sensors.bus_khz) * 1000u, 0},
+      config.sensors.bus);
+  for (std::size_t i = 0; i < 2; ++i) {
+    FakeMpu9150Options options;
+    // Two chips' clocks drift apart as real ones do; sensor 1 is the reference.
+    options.clock_error_ppm = i == 0 ? 0.0 : s.clock_error_ppm;
+    chips_[i] = std::make_unique<FakeMpu9150>(clock, sources_[i].get(), options);
+    bus->attach(config.sensors.addresses[i], *chips_[i]);
+  }
+  bus_ = std::move(bus);
+
+  if (config.trigger.mode == TriggerKind::kGpioOut) {
+    auto line = std::make_unique<FakeGpioOutputLine>(
+        fmt::format("simulated FSYNC line \"{}\"", config.trigger.line));
+    for (auto& chip : chips_) {
+      FakeMpu9150* target = chip.get();
+      line->add_listener([target](bool level) { target->set_fsync_level(level); });
+    }
+    trigger_ = std::make_unique<GpioOutTrigger>(
+        std::move(line), clock,
+        GpioOutTriggerConfig{.timing = periodic_timing(plan),
+                             .pulse_width_ns = plan.timing.strobe_width_ns});
+  } else {
+    trigger_ = std::make_unique<TimerTrigger>(clock, periodic_timing(plan));
+  }
+  if (s.stall_trigger_at_s > 0.0 && s.stall_trigger_for_s > 0.0) {
+    const MonoNs from = clock.now() + static_cast<MonoNs>(s.stall_trigger_at_s * 1e9);
+    trigger_ = std::make_unique<StallingTrigger>(
+        std::move(trigger_), clock, from, from + static_cast<MonoNs>(s.stall_trigger_for_s * 1e9));
+  }
+  description_ = fmt::format(
+      "simulated: the article's pendulum released from {} deg (again every {} s), sensor 1 at "
+      "{} m from the pivot, baseline [{}, {}, {}] m, sensor errors \"{}\"; two fake MPU-9150 at "
+      "0x{:02x}/0x{:02x} on a {} kHz fake bus; trigger {}",
+      s.release_deg, s.rerelease_period_s, s.sensor1_radius_m, config.estimator.baseline_m.x(),
+      config.estimator.baseline_m.y(), config.estimator.baseline_m.z(), to_string(s.sensor_errors),
+      config.sensors.addresses[0], config.sensors.addresses[1], config.sensors.bus_khz,
+      to_string(config.trigger.mode));
+}
+
+void SensorRig::build_hardware(const Config& config, const RigPlan& plan, Clock& clock) {
+  try {
+    bus_ = std::make_unique<LinuxI2cBus>(config.sensors.bus);
+  } catch (const I2cOpenError& error) {
+    throw RigError(error.what());
+  }
+  TriggerSpec spec;
+  spec.mode = trigger_mode(config.trigger.mode);
+  spec.period_ns = plan.tick_period_ns;
+  spec.pulse_width_ns = plan.timing.strobe_width_ns;
+  spec.max_lateness_ns = plan.tick_period_ns / 2;
+  spec.line = GpioLineSpec{config.trigger.chip, config.trigger.line, "omegad"};
+  spec.edge = config.trigger.edge == EdgeKind::kRising ? GpioEdge::kRising : GpioEdge::kFalling;
+  try {
+    trigger_ = make_trigger(spec, clock);
+  } catch (const GpioLineError& error) {
+    throw RigError(error.what());
+  } catch (const std::invalid_argument& error) {
+    throw RigError(fmt::format("trigger: {}", error.what()));
+  }
+  description_ = fmt::format(
+      "hardware: two MPU-9150 at 0x{:02x}/0x{:02x} on {} ({} kHz); trigger {} on {} line {}",
+      config.sensors.addresses[0], config.sensors.addresses[1], config.sensors.bus,
+      config.sensors.bus_khz, to_string(config.trigger.mode), config.trigger.chip,
+      config.trigger.line);
+}
+
+void SensorRig::bring_up() {
+  for (std::size_t i = 0; i < 2; ++i) {
+    const BringUpResult result = sensors_[i]->bring_up();
+    if (!result.ok()) throw RigError(fmt::format("sensor {}: {}", i + 1, result.message));
+  }
+}
+
+void SensorRig::put_to_sleep() noexcept {
+  for (auto& sensor : sensors_) {
+    if (sensor) sensor->put_to_sleep();
+  }
+}
+
+bool SensorRig::truth(MonoNs t, Truth& out) const noexcept {
+  if (!simulated_) return false;
+  try {
+    const sim::RigTruth truth = sources_[0]->truth(t);
+    const double magnitude = truth.omega_perp.norm();
+    out.omega = truth.omega_perp.dot(sign_axis_) < 0.0 ? -magnitude : magnitude;
+    out.alpha = truth.alpha_perp.dot(sign_axis_);
+    return true;
+  } catch (const std::exception&) {
+    return false;  // outside the simulated span: no truth rather than a wrong one
+  }
+}
+
+std::string SensorRig::describe() const {
+  return description_;
+}
+
+}  // namespace omega::service

@@ -1,0 +1,114 @@
+// The sensor chain the sampling thread owns: bus, both MPU-9150 drivers, the
+// trigger and the acquisition that pairs their reads.
+//
+// On hardware: LinuxI2cBus, the configured GPIO trigger. Simulated: the same
+// Mpu9150 drivers and the same trigger code run against a FakeI2cBus (which
+// spends real bus time on the monotonic clock) carrying two FakeMpu9150s,
+// strobed through a FakeGpioOutputLine and fed by the simulator's pendulum,
+// so the daemon in simulation exercises everything but the kernel interfaces.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "acquisition/sync_acquisition.hpp"
+#include "acquisition/sync_timing.hpp"
+#include "clock/clock.hpp"
+#include "gpio/trigger.hpp"
+#include "i2c/i2c_bus.hpp"
+#include "mpu9150/mpu9150.hpp"
+#include "omegad/config.hpp"
+
+namespace omega {
+class FakeMpu9150;
+namespace sim {
+class PendulumMotion;
+class SimulatedImuSource;
+}  // namespace sim
+}  // namespace omega
+
+namespace omega::service {
+
+/// A rig that cannot be built or brought up; what() names the part and the fix.
+class RigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// What the configuration implies for the drivers, worked out without
+/// touching hardware (so --check-config can report it too).
+struct RigPlan {
+  std::array<Mpu9150Config, 2> sensors;
+  SyncTimingPlan timing;
+  AcquisitionConfig acquisition;
+  MonoNs tick_period_ns = 0;
+  MonoNs sample_period_ns = 0;
+};
+
+/// Throws RigError when the pair rate does not fit the bus and the chips.
+RigPlan plan_rig(const Config& config);
+
+/// The noise bandwidth of one accelerometer sample: the chip's DLPF
+/// (DLPF_CFG, RM-MPU-9150A section 4.3) as a one-pole equivalent, pi/2 times
+/// its -3 dB bandwidth, at most the Nyquist band of the chip's sample rate.
+/// The estimators weigh the pairs by it, and the simulated chips (which do
+/// not filter) are given noise of that bandwidth.
+double accel_noise_bandwidth_hz(const SensorsConfig& sensors);
+double gyro_noise_bandwidth_hz(const SensorsConfig& sensors);
+
+/// The simulator's truth at one instant, about the configured axis.
+struct Truth {
+  double omega = 0.0;  ///< rad/s
+  double alpha = 0.0;  ///< rad/s^2
+};
+
+class SensorRig {
+ public:
+  /// Opens the bus and the trigger line (or builds the simulated rig).
+  /// Throws RigError naming the device and the fix.
+  SensorRig(const Config& config, const RigPlan& plan, Clock& clock);
+  ~SensorRig();
+  SensorRig(const SensorRig&) = delete;
+  SensorRig& operator=(const SensorRig&) = delete;
+
+  /// Resets, identifies and configures both chips. Throws RigError with the
+  /// driver's message (bus, address, what was read).
+  void bring_up();
+  /// Sensors to sleep at shutdown.
+  void put_to_sleep() noexcept;
+
+  [[nodiscard]] SyncAcquisition& acquisition() noexcept { return *acquisition_; }
+  [[nodiscard]] Trigger& trigger() noexcept { return *trigger_; }
+  [[nodiscard]] const Mpu9150& sensor(std::size_t i) const noexcept { return *sensors_[i]; }
+  [[nodiscard]] bool simulated() const noexcept { return simulated_; }
+  /// Simulated only: the truth at t (CLOCK_MONOTONIC). False on hardware.
+  bool truth(MonoNs t, Truth& out) const noexcept;
+  /// When, after its tick, a pair's samples were taken on average: each chip
+  /// returns its newest sample before the read, which starts read_delay after
+  /// the strobe, so the sample lies within one chip period before that.
+  [[nodiscard]] MonoNs sample_offset_ns() const noexcept { return sample_offset_ns_; }
+  /// One line for the start-up log.
+  [[nodiscard]] std::string describe() const;
+
+ private:
+  void build_simulated(const Config& config, const RigPlan& plan, Clock& clock);
+  void build_hardware(const Config& config, const RigPlan& plan, Clock& clock);
+
+  bool simulated_ = false;
+  MonoNs sample_offset_ns_ = 0;
+  Vec3 sign_axis_ = Vec3::UnitY();
+  std::string description_;
+  // Declaration order is destruction order reversed: the simulated parts
+  // outlive the bus that routes to them and the drivers that use it.
+  std::shared_ptr<const sim::PendulumMotion> motion_;
+  std::array<std::unique_ptr<sim::SimulatedImuSource>, 2> sources_;
+  std::array<std::unique_ptr<FakeMpu9150>, 2> chips_;
+  std::unique_ptr<I2cBus> bus_;
+  std::array<std::unique_ptr<Mpu9150>, 2> sensors_;
+  std::unique_ptr<Trigger> trigger_;
+  std::unique_ptr<SyncAcquisition> acquisition_;
+};
+
+}  // namespace omega::service
