@@ -1,6 +1,8 @@
 // Request parsing and OMEGA encoding: what the protocol document promises.
 #include "omegad/protocol.hpp"
 
+#include "allocation_counter.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -133,6 +135,22 @@ TEST(Omega, RawAndTruthAndDropped) {
   EXPECT_DOUBLE_EQ(m["truth"]["alpha"].get<double>(), -0.49);
   EXPECT_EQ(m["dropped"], 17);
   EXPECT_FALSE(encode(s, false).contains("raw")) << "raw only when asked for";
+}
+
+TEST(Omega, EncodingAllocatesNothingOnceTheBufferHasGrown) {
+  PublishedSample s = full_sample();
+  s.raw_valid = true;
+  s.truth_omega = 1.0;
+  fmt::memory_buffer buffer;
+  encode_omega_open(s, 0, true, buffer);  // grows the buffer once
+  const std::uint64_t before = test::allocation_count();
+  for (int i = 0; i < 1000; ++i) {
+    buffer.clear();
+    s.seq = static_cast<std::uint64_t>(i);
+    encode_omega_open(s, 1'700'000'000'000'000'000, i % 2 == 0, buffer);
+    close_message(buffer, static_cast<std::uint64_t>(i % 3));
+  }
+  EXPECT_EQ(test::allocation_count() - before, 0u) << "the server encodes every pair this way";
 }
 
 TEST(Omega, TimeHasMillisecondsInUtc) {

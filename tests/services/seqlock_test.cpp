@@ -8,6 +8,7 @@
 #include <atomic>
 #include <thread>
 
+#include "allocation_counter.hpp"
 #include "omegad/byte_queue.hpp"
 #include "omegad/publisher.hpp"
 
@@ -100,6 +101,18 @@ TEST(Publisher, SampleFitsTheSeqlock) {
   EXPECT_EQ(out.seq, 5u);
   EXPECT_DOUBLE_EQ(out.omega, 1.5);
   EXPECT_FALSE(present(out.sigma)) << "unset values stay missing through the hand-off";
+}
+
+TEST(Publisher, PushAllocatesNothing) {
+  static Publisher publisher;
+  PublishedSample s;
+  const std::uint64_t before = test::allocation_count();
+  for (std::uint64_t i = 0; i < 10'000; ++i) {
+    s.seq = i;
+    publisher.push(s);
+  }
+  EXPECT_EQ(test::allocation_count() - before, 0u) << "the sampling thread pushes every pair";
+  EXPECT_EQ(publisher.published(), 10'000u);
 }
 
 TEST(ByteQueue, WholeMessagesOnlyAndWrapAround) {

@@ -1,0 +1,225 @@
+// The real omegad in a temporary directory: a configuration written from the
+// shipped config/sim.toml with per-test overrides, the binary started with
+// posix_spawn, its socket awaited, its log captured, and SIGTERM at the end.
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <toml++/toml.h>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "line_client.hpp"
+
+extern char** environ;
+
+namespace omega::test {
+
+/// A fresh directory under the system's temporary directory, removed at the end.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "omegad-test-XXXXXX").string();
+    if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  [[nodiscard]] std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline void write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+}
+
+inline std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// config/sim.toml with "table.key" overrides, as TOML text.
+class SimConfig {
+ public:
+  SimConfig() : root_(toml::parse_file(std::string(OMEGA_SOURCE_DIR) + "/config/sim.toml")) {}
+
+  template <typename T>
+  SimConfig& set(const std::string& table, const std::string& key, T value) {
+    if (!root_.contains(table)) root_.insert(table, toml::table{});
+    root_[table].as_table()->insert_or_assign(key, value);
+    return *this;
+  }
+
+  [[nodiscard]] std::string text() const {
+    std::ostringstream out;
+    out << root_;
+    return out.str();
+  }
+
+ private:
+  toml::table root_;
+};
+
+struct ExitStatus {
+  bool exited = false;
+  int code = -1;
+  int signal = 0;
+};
+
+/// Runs a program to completion, capturing stdout and stderr into files.
+inline ExitStatus run_program(const std::vector<std::string>& argv, const std::string& out_path,
+                              const std::string& err_path, int timeout_ms = 20000) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  ExitStatus status;
+  if (posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ) != 0) return status;
+  posix_spawn_file_actions_destroy(&actions);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  int raw = 0;
+  while (waitpid(pid, &raw, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &raw, 0);
+      return status;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  status.exited = WIFEXITED(raw);
+  status.code = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  status.signal = WIFSIGNALED(raw) ? WTERMSIG(raw) : 0;
+  return status;
+}
+
+class DaemonProcess {
+ public:
+  /// Starts omegad on `config_text` in `dir`, with extra environment entries.
+  DaemonProcess(const TempDir& dir, const std::string& config_text,
+                const std::map<std::string, std::string>& env = {})
+      : socket_(dir.file("omegad.sock")), log_(dir.file("omegad.log")) {
+    const std::string config = dir.file("omegad.toml");
+    write_file(config, config_text);
+    std::vector<std::string> environment;
+    for (char** e = environ; *e != nullptr; ++e) {
+      const std::string entry(*e);
+      const std::string name = entry.substr(0, entry.find('='));
+      if (env.count(name) == 0 && name != "NOTIFY_SOCKET" && name != "WATCHDOG_USEC" &&
+          name != "LISTEN_FDS" && name != "JOURNAL_STREAM") {
+        environment.push_back(entry);
+      }
+    }
+    for (const auto& [name, value] : env) environment.push_back(name + "=" + value);
+    std::vector<char*> envp;
+    for (auto& e : environment) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    const std::vector<std::string> argv = {OMEGAD_BINARY, "--config", config,
+                                           "--socket",    socket_,    "--foreground"};
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, log_.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                     0644);
+    posix_spawn_file_actions_addopen(&actions, 2, log_.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                     0644);
+    if (posix_spawn(&pid_, OMEGAD_BINARY, &actions, nullptr, args.data(), envp.data()) != 0)
+      pid_ = -1;
+    posix_spawn_file_actions_destroy(&actions);
+  }
+
+  ~DaemonProcess() {
+    if (pid_ > 0 && !reaped_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  DaemonProcess(const DaemonProcess&) = delete;
+  DaemonProcess& operator=(const DaemonProcess&) = delete;
+
+  [[nodiscard]] pid_t pid() const { return pid_; }
+  [[nodiscard]] const std::string& socket() const { return socket_; }
+  [[nodiscard]] std::string log() const { return read_file(log_); }
+
+  /// Waits until the socket answers with an estimate (`get` returns OMEGA).
+  bool wait_ready(int timeout_ms = 30000) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (exited()) return false;
+      LineClient client;
+      if (client.connect(socket_)) {
+        const auto reply = client.request(R"({"cmd":"get"})", "OMEGA", 1000);
+        if (!reply.is_null()) return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+
+  /// True once the process has exited (reaps it).
+  bool exited() {
+    if (reaped_) return true;
+    int raw = 0;
+    if (waitpid(pid_, &raw, WNOHANG) == pid_) {
+      reaped_ = true;
+      status_.exited = WIFEXITED(raw);
+      status_.code = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+      status_.signal = WIFSIGNALED(raw) ? WTERMSIG(raw) : 0;
+    }
+    return reaped_;
+  }
+
+  void signal(int sig) const { kill(pid_, sig); }
+
+  /// Sends SIGTERM and waits for the exit.
+  ExitStatus terminate(int timeout_ms = 10000) {
+    if (!exited()) signal(SIGTERM);
+    return wait_exit(timeout_ms);
+  }
+
+  ExitStatus wait_exit(int timeout_ms) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (!exited() && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return status_;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  std::string socket_;
+  std::string log_;
+  bool reaped_ = false;
+  ExitStatus status_;
+};
+
+}  // namespace omega::test
