@@ -13,3 +13,51 @@ install(FILES packaging/systemd/60-omegad.rules DESTINATION lib/udev/rules.d)
 install(FILES config/omegad.toml DESTINATION /etc/omegad OPTIONAL)
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")
+install(FILES config/sim.toml DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
+install(FILES services/clients/python/omegad_client.py services/clients/python/example.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/omegad/python)
+
+# The Debian package: cpack -G DEB in the build directory.
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME omegad)
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_CONTACT "omegad maintainers <omegad@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "angular velocity from two MPU-9150 accelerometers")
+set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
+    "omegad reads two MPU-9150 IMUs on one I2C bus, sampled on one GPIO trigger,\n\
+and publishes the angular velocity of the body they are fixed to, computed\n\
+from the difference of their accelerometers, over a Unix socket. Includes\n\
+the omegactl client, systemd units and a default configuration.")
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+# Debug information stays in the build tree: it is most of the binaries' size.
+set(CPACK_STRIP_FILES ON)
+# Library dependencies as dpkg-shlibdeps finds them in the built binaries;
+# when cross-building it needs to know which architecture's libraries to ask.
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd")
+# Left empty, CPack labels a cross-built package with the build machine's
+# architecture.
+if(CMAKE_CROSSCOMPILING)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
+    set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+  elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "^arm")
+    set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE armhf)
+  else()
+    message(FATAL_ERROR "no Debian architecture known for ${CMAKE_SYSTEM_PROCESSOR}")
+  endif()
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE})
+else()
+  execute_process(COMMAND dpkg --print-architecture OUTPUT_VARIABLE CPACK_DEBIAN_PACKAGE_ARCHITECTURE
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+set(OMEGA_DEB_ARCH ${CPACK_DEBIAN_PACKAGE_ARCHITECTURE}
+    CACHE STRING "Debian architecture the package is labelled with (derived from the target)" FORCE)
+# /etc/omegad/omegad.toml is a conffile: an upgrade keeps the user's edits.
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
+    ${PROJECT_SOURCE_DIR}/packaging/deb/conffiles ${PROJECT_SOURCE_DIR}/packaging/deb/postinst
+    ${PROJECT_SOURCE_DIR}/packaging/deb/prerm ${PROJECT_SOURCE_DIR}/packaging/deb/postrm)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+include(CPack)

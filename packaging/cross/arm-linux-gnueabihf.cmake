@@ -1,0 +1,20 @@
+# Cross toolchain for armhf Raspberry Pi OS (Debian bookworm multiarch).
+#   cmake -S . -B build-armhf -G Ninja -DCMAKE_TOOLCHAIN_FILE=packaging/cross/arm-linux-gnueabihf.cmake
+# Needs crossbuild-essential-armhf and the :armhf -dev packages of the libraries
+# (packaging/scripts/install-cross-deps.sh armhf), and qemu-user-static for ctest.
+set(CMAKE_SYSTEM_NAME Linux)
+set(CMAKE_SYSTEM_PROCESSOR arm)
+set(CMAKE_C_COMPILER arm-linux-gnueabihf-gcc)
+set(CMAKE_CXX_COMPILER arm-linux-gnueabihf-g++)
+# Debian's multiarch layout: the target's libraries and CMake packages live in
+# /usr/lib/arm-linux-gnueabihf beside the build machine's; this makes find_package and
+# find_library look there.
+set(CMAKE_LIBRARY_ARCHITECTURE arm-linux-gnueabihf)
+set(CMAKE_FIND_ROOT_PATH /usr/arm-linux-gnueabihf)
+set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
+# Without this pkg-config answers with the build machine's libraries, and the
+# link pulls amd64 objects into an armhf binary.
+set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/arm-linux-gnueabihf/pkgconfig:/usr/share/pkgconfig)
+set(ENV{PKG_CONFIG_PATH} "")
+# ctest runs the cross-built tests through user-mode QEMU.
+set(CMAKE_CROSSCOMPILING_EMULATOR qemu-arm-static;-L;/usr/arm-linux-gnueabihf)

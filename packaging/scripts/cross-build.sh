@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Cross-builds omegad for a Raspberry Pi, runs the unit tests under
+# user-mode QEMU, and builds the .deb. The end-to-end tests, which start the
+# daemon as a child process, run in the native build only: the cross-built
+# binaries they would start need the host to run arm binaries on its own.
+# Usage: cross-build.sh arm64|armhf [BUILD_DIR]
+set -euo pipefail
+src=$(cd "$(dirname "$0")/../.." && pwd)
+arch=${1:?usage: cross-build.sh arm64|armhf [BUILD_DIR]}
+build=${2:-build-$arch}
+case $arch in
+  arm64) toolchain=aarch64-linux-gnu ;;
+  armhf) toolchain=arm-linux-gnueabihf ;;
+  *) echo "cross-build.sh: unknown architecture '$arch' (arm64 or armhf)" >&2; exit 1 ;;
+esac
+"$src/packaging/scripts/install-cross-deps.sh" "$arch"
+cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DOMEGA_BUILD_BENCH=OFF \
+      -DCMAKE_TOOLCHAIN_FILE="$src/packaging/cross/$toolchain.cmake"
+cmake --build "$build" -j"$(nproc)"
+# Every test not labelled e2e; ctest runs each through the toolchain's QEMU.
+ctest --test-dir "$build" -LE e2e --output-on-failure -j"$(nproc)" --timeout 300
+"$src/packaging/scripts/check-package.sh" "$build"
+file "$build/services/omegad"

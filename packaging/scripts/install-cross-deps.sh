@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs what cross-building omegad for a Raspberry Pi needs on Debian 12:
+# the cross compiler, the target's -dev packages beside the native ones
+# (multiarch; Multi-Arch: same makes their versions match), and user-mode
+# QEMU to run the cross-built tests. Usage: install-cross-deps.sh arm64|armhf
+set -euo pipefail
+arch=${1:?usage: install-cross-deps.sh arm64|armhf}
+case $arch in arm64|armhf) ;; *) echo "install-cross-deps.sh: unknown architecture '$arch' (arm64 or armhf)" >&2; exit 1 ;; esac
+# Libraries with code (headers-only ones such as Eigen, nlohmann-json and
+# CLI11 are architecture-independent and come from build-deps.txt).
+libs=(libspdlog-dev libfmt-dev libtomlplusplus-dev libgpiod-dev libsystemd-dev libi2c-dev libgtest-dev libgmock-dev)
+wanted=(crossbuild-essential-$arch qemu-user-static "${libs[@]/%/:$arch}")
+as_root=()
+[ "$(id -u)" -eq 0 ] || as_root=(sudo)
+if ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
+  "${as_root[@]}" dpkg --add-architecture "$arch"
+  "${as_root[@]}" apt-get update -qq
+fi
+missing=()
+for pkg in "${wanted[@]}"; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "cross dependencies for $arch: all present"
+  exit 0
+fi
+echo "cross dependencies for $arch: installing ${missing[*]}"
+"${as_root[@]}" apt-get update -qq
+DEBIAN_FRONTEND=noninteractive "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
