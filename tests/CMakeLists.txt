@@ -1,18 +1,24 @@
-# omega_add_gtest(NAME SOURCES a.cpp b.cpp [LIBS lib...])
+# omega_add_gtest(NAME SOURCES a.cpp b.cpp [LIBS lib...] [LABELS label...])
 # Builds one GoogleTest binary and registers each of its tests with CTest.
 # Counts the binary's heap allocations (replaces the global operator new), so
-# a test can show that a per-sample path allocates nothing.
+# a test can show that a per-sample path allocates nothing. Label e2e the
+# tests that start omegad or omegactl as child processes: a cross build runs
+# everything else under QEMU (packaging/scripts/cross-build.sh).
 add_library(omega_test_allocation_counter OBJECT support/allocation_counter.cpp)
 target_include_directories(omega_test_allocation_counter PUBLIC support)
 target_link_libraries(omega_test_allocation_counter PRIVATE omega_warnings)
 
 function(omega_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} omega_warnings GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE OMEGA_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
                                              OMEGA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  set(properties TIMEOUT 300)
+  if(ARG_LABELS)
+    list(APPEND properties LABELS "${ARG_LABELS}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ${properties})
 endfunction()
 
 add_subdirectory(units)
@@ -23,3 +29,4 @@ add_subdirectory(sim)
 add_subdirectory(pipeline)
 add_subdirectory(drivers)
 add_subdirectory(services)
+add_subdirectory(recording)

@@ -9,7 +9,7 @@ omega_add_gtest(omegad_unit_test
 
 # Tests that run the real binaries: they know where the build put them.
 function(omega_add_binary_test name source)
-  omega_add_gtest(${name} SOURCES ${source}
+  omega_add_gtest(${name} SOURCES ${source} LABELS e2e
                   LIBS omega_core tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
   target_compile_definitions(${name} PRIVATE OMEGAD_BINARY="$<TARGET_FILE:omegad>"
                                              OMEGACTL_BINARY="$<TARGET_FILE:omegactl>"
@@ -31,4 +31,4 @@ else()
   add_test(NAME omegad_python_client
            COMMAND sh -c "echo 'python3 not found: install python3 to test services/clients/python'; exit 1")
 endif()
-set_tests_properties(omegad_python_client PROPERTIES TIMEOUT 120)
+set_tests_properties(omegad_python_client PROPERTIES TIMEOUT 120 LABELS e2e)
