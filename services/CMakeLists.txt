@@ -2,6 +2,8 @@
 #
 # omega_service holds everything of the daemon but main(), so tests can drive
 # the configuration, protocol, publisher and server in-process too.
+add_subdirectory(recording)
+
 add_library(omega_service STATIC)
 target_include_directories(omega_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_sources(omega_service PRIVATE

@@ -12,7 +12,7 @@
 // The reference is the true rate about Y seen through the pipeline's own
 // Bessel filter, i.e. what a perfect gyro shows after the same filter: the
 // article's reference was its gyros, filtered like the accelerometers. Errors
-// in deg/s:
+// in deg/s (omega/metrics.hpp):
 //   min rate: RMS over +-25 ms around each turning point (|omega| at a local minimum)
 //   max rate: RMS over +-25 ms around each |omega| peak
 //   run:      RMS over the whole run
@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "omega/bessel.hpp"
+#include "omega/metrics.hpp"
 #include "omega/pipeline.hpp"
 #include "omega/sim/imu_errors.hpp"
 #include "omega/sim/pair_generator.hpp"
@@ -60,24 +61,16 @@ constexpr ArticleCell kArticle[3][3] = {
     {{1.430, 0.180}, {1.010, 0.156}, {0.920, 0.102}},
 };
 
-/// Pooled squared errors of one estimator over several runs.
+/// Pooled errors of one estimator over several runs, in deg/s.
 struct Accumulator {
-  double min_sq = 0.0;
-  long min_n = 0;
-  double max_sq = 0.0;
-  long max_n = 0;
-  double run_sq = 0.0;
-  long run_n = 0;
-  long sign_errors = 0;
-  long within_2sigma = 0;
-  double worst_seed_min = 0.0;  ///< largest per-seed min-rate RMS
+  omega::metrics::ErrorSums sums;
+  double worst_seed_min = 0.0;  ///< largest per-seed min-rate RMS, deg/s
 
-  [[nodiscard]] double min_rms() const { return std::sqrt(min_sq / std::max(min_n, 1L)); }
-  [[nodiscard]] double max_rms() const { return std::sqrt(max_sq / std::max(max_n, 1L)); }
-  [[nodiscard]] double run_rms() const { return std::sqrt(run_sq / std::max(run_n, 1L)); }
-  [[nodiscard]] double coverage() const {
-    return static_cast<double>(within_2sigma) / static_cast<double>(std::max(run_n, 1L));
-  }
+  [[nodiscard]] double min_rms() const { return sums.min_rms() * kRadToDeg; }
+  [[nodiscard]] double max_rms() const { return sums.max_rms() * kRadToDeg; }
+  [[nodiscard]] double run_rms() const { return sums.run_rms() * kRadToDeg; }
+  [[nodiscard]] double coverage() const { return sums.coverage(); }
+  [[nodiscard]] long sign_errors() const { return sums.sign_errors; }
 };
 
 struct Series {
@@ -149,67 +142,15 @@ Series run_once(double rate_hz, double baseline_m, double release_deg, std::uint
   return s;
 }
 
-/// Sample indices of |reference| local minima (turning points) and maxima
-/// (peaks), keeping only those whose +-25 ms window lies inside the run.
-void find_extrema(const std::vector<double>& ref, double rate_hz, std::vector<std::size_t>& minima,
-                  std::vector<std::size_t>& maxima) {
-  const auto half = static_cast<std::size_t>(std::llround(kWindowS * rate_hz));
-  std::vector<std::size_t> crossings;
-  for (std::size_t k = 1; k < ref.size(); ++k) {
-    if ((ref[k - 1] < 0.0) != (ref[k] < 0.0)) {
-      crossings.push_back(std::abs(ref[k - 1]) < std::abs(ref[k]) ? k - 1 : k);
-    }
-  }
-  for (std::size_t c : crossings) {
-    if (c >= half && c + half < ref.size()) minima.push_back(c);
-  }
-  // Peaks: the largest |ref| between consecutive crossings (the first from the release).
-  std::size_t begin = 0;
-  for (std::size_t c : crossings) {
-    std::size_t best = begin;
-    for (std::size_t k = begin; k < c; ++k) {
-      if (std::abs(ref[k]) > std::abs(ref[best])) best = k;
-    }
-    if (best >= half && best + half < ref.size()) maxima.push_back(best);
-    begin = c;
-  }
-}
-
 void accumulate(const Series& s, double rate_hz, std::array<Accumulator, 3>& acc) {
-  std::vector<std::size_t> minima;
-  std::vector<std::size_t> maxima;
-  find_extrema(s.reference, rate_hz, minima, maxima);
-  const auto half = static_cast<std::size_t>(std::llround(kWindowS * rate_hz));
-  for (int e = 0; e < 3; ++e) {
-    Accumulator& a = acc[static_cast<std::size_t>(e)];
-    const std::vector<double>& w = s.omega[e];
-    double seed_min_sq = 0.0;
-    long seed_min_n = 0;
-    for (std::size_t m : minima) {
-      for (std::size_t k = m - half; k <= m + half; ++k) {
-        const double err = (w[k] - s.reference[k]) * kRadToDeg;
-        seed_min_sq += err * err;
-        ++seed_min_n;
-      }
-    }
-    a.min_sq += seed_min_sq;
-    a.min_n += seed_min_n;
-    a.worst_seed_min =
-        std::max(a.worst_seed_min, std::sqrt(seed_min_sq / std::max(seed_min_n, 1L)));
-    for (std::size_t m : maxima) {
-      for (std::size_t k = m - half; k <= m + half; ++k) {
-        const double err = (w[k] - s.reference[k]) * kRadToDeg;
-        a.max_sq += err * err;
-        ++a.max_n;
-      }
-    }
-    for (std::size_t k = 0; k < w.size(); ++k) {
-      const double err = w[k] - s.reference[k];
-      a.run_sq += err * err * kRadToDeg * kRadToDeg;
-      ++a.run_n;
-      const double sigma = s.sigma[e][k];
-      if (std::abs(err) <= 2.0 * sigma) ++a.within_2sigma;
-      if (std::abs(w[k]) > 3.0 * sigma && w[k] * s.reference[k] < 0.0) ++a.sign_errors;
+  const std::size_t half = omega::metrics::half_window(rate_hz, kWindowS);
+  const omega::metrics::Extrema extrema = omega::metrics::find_extrema(s.reference, half);
+  for (std::size_t e = 0; e < 3; ++e) {
+    const omega::metrics::ErrorSums seed =
+        omega::metrics::accumulate_errors(s.omega[e], s.sigma[e], s.reference, extrema, half);
+    acc[e].sums += seed;
+    if (seed.min_n > 0) {
+      acc[e].worst_seed_min = std::max(acc[e].worst_seed_min, seed.min_rms() * kRadToDeg);
     }
   }
 }
@@ -308,7 +249,7 @@ int main(int argc, char** argv) {
         if (rate == 1000.0) {
           const bool min_ok = acc[0].min_rms() * 2.0 <= art.min_rate_error;
           const bool run_ok = acc[0].run_rms() <= 1.0;
-          const bool sign_ok = acc[0].sign_errors == 0;
+          const bool sign_ok = acc[0].sign_errors() == 0;
           verdict = std::string(min_ok ? "min ok" : "MIN MISS") + "," +
                     (run_ok ? "run ok" : "RUN MISS") + "," + (sign_ok ? "sign ok" : "SIGN MISS");
           all_met = all_met && min_ok && run_ok && sign_ok;
@@ -324,8 +265,8 @@ int main(int argc, char** argv) {
                     art.max_rate_error, acc[0].min_rms(), acc[0].max_rms(), acc[0].run_rms(),
                     acc[0].worst_seed_min, 100.0 * acc[0].coverage(), acc[1].min_rms(),
                     acc[1].max_rms(), acc[1].run_rms(), acc[2].min_rms(), acc[2].max_rms(),
-                    acc[2].run_rms(), acc[0].sign_errors, acc[1].sign_errors, acc[2].sign_errors,
-                    verdict.c_str());
+                    acc[2].run_rms(), acc[0].sign_errors(), acc[1].sign_errors(),
+                    acc[2].sign_errors(), verdict.c_str());
       }
     }
   }

@@ -1,2 +1,3 @@
 # The per-pair pipeline: SI -> calibration -> Bessel -> estimators.
 target_sources(omega_pipeline PRIVATE pipeline.cpp)
+target_sources(omega_pipeline PRIVATE metrics.cpp)

@@ -1,0 +1,101 @@
+#include "recording/writer.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+namespace omega::recording {
+
+RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader& header,
+                                 bool overwrite, double flush_period_s)
+    : path_(path),
+      with_reference_(header.reference != ReferenceSource::kNone),
+      flush_period_ns_(static_cast<MonoNs>(std::llround(flush_period_s * 1e9))) {
+  const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (overwrite ? O_TRUNC : O_EXCL);
+  fd_ = ::open(path.c_str(), flags, 0644);
+  if (fd_ < 0) {
+    const int error = errno;
+    if (error == EEXIST) {
+      throw RecordingError(fmt::format(
+          "{} already exists; choose another name, or pass --force to overwrite it", path));
+    }
+    throw RecordingError(
+        fmt::format("cannot create {}: {}; check the directory exists and is "
+                    "writable",
+                    path, std::strerror(error)));
+  }
+  buffer_.reserve(kFlushBytes + 4096);
+  buffer_ = format_header(header);
+  flush();
+}
+
+RecordingWriter::~RecordingWriter() {
+  try {
+    close();
+  } catch (const RecordingError&) {  // NOLINT(bugprone-empty-catch): close() reports it
+  }
+}
+
+void RecordingWriter::append(const RecordedPair& row) {
+  if (fd_ < 0) throw RecordingError(fmt::format("{} is closed; nothing more can be added", path_));
+  append_row(buffer_, row, with_reference_);
+  ++rows_;
+  const MonoNs tick = row.pair.tick_ns;
+  if (!have_flush_tick_) {
+    last_flush_tick_ns_ = tick;
+    have_flush_tick_ = true;
+  }
+  if (tick - last_flush_tick_ns_ >= flush_period_ns_ || buffer_.size() >= kFlushBytes) {
+    flush();
+    last_flush_tick_ns_ = tick;
+  }
+}
+
+void RecordingWriter::write_all(const std::string& bytes) {
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw RecordingError(fmt::format(
+          "writing {} failed: {}; the rows written before are intact (free space on that disk, "
+          "or record elsewhere)",
+          path_, std::strerror(errno)));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+void RecordingWriter::flush() {
+  if (fd_ < 0) return;
+  if (!buffer_.empty()) {
+    write_all(buffer_);
+    buffer_.clear();
+  }
+  if (::fdatasync(fd_) != 0 && errno != EINVAL && errno != EROFS) {
+    throw RecordingError(
+        fmt::format("syncing {} to its disk failed: {}", path_, std::strerror(errno)));
+  }
+}
+
+void RecordingWriter::close() {
+  if (fd_ < 0) return;
+  try {
+    flush();
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    throw;
+  }
+  if (::close(fd_) != 0) {
+    fd_ = -1;
+    throw RecordingError(fmt::format("closing {} failed: {}", path_, std::strerror(errno)));
+  }
+  fd_ = -1;
+}
+
+}  // namespace omega::recording

@@ -1,0 +1,52 @@
+// Writes a recording so that a crash or a power loss costs at most the last
+// second of pairs and never leaves a corrupt file: rows are buffered, and
+// every second of tick time (or every kFlushBytes) the buffer is written
+// and fdatasync'ed. What is on the disk is always whole lines, except at
+// worst a torn last line, which the reader ignores.
+#pragma once
+
+#include <string>
+
+#include "recording/format.hpp"
+
+namespace omega::recording {
+
+class RecordingWriter {
+ public:
+  static constexpr std::size_t kFlushBytes = 1u << 20;
+
+  /// Creates `path` and writes the header to the disk. Refuses an existing
+  /// file unless `overwrite` (a recording is never lost by a typo). Throws
+  /// RecordingError naming the file, the problem and the fix.
+  RecordingWriter(const std::string& path, const RecordingHeader& header, bool overwrite,
+                  double flush_period_s = 1.0);
+  /// Flushes; errors there are lost, so call close() to see them.
+  ~RecordingWriter();
+  RecordingWriter(const RecordingWriter&) = delete;
+  RecordingWriter& operator=(const RecordingWriter&) = delete;
+
+  /// Adds one row; flushes when flush_period_s of tick time has passed since
+  /// the last flush. Throws RecordingError when the disk refuses the data.
+  void append(const RecordedPair& row);
+  /// Writes what is buffered and syncs it to the disk.
+  void flush();
+  /// flush(), then closes; further appends throw.
+  void close();
+
+  [[nodiscard]] std::uint64_t rows() const noexcept { return rows_; }
+  [[nodiscard]] const std::string& path() const noexcept { return path_; }
+
+ private:
+  void write_all(const std::string& bytes);
+
+  std::string path_;
+  int fd_ = -1;
+  bool with_reference_ = false;
+  MonoNs flush_period_ns_;
+  MonoNs last_flush_tick_ns_ = 0;
+  bool have_flush_tick_ = false;
+  std::string buffer_;
+  std::uint64_t rows_ = 0;
+};
+
+}  // namespace omega::recording
