@@ -29,6 +29,8 @@ target_compile_definitions(omegad PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")
 target_link_libraries(omegad PRIVATE omega_service CLI11::CLI11 omega_warnings)
 
 add_executable(omegactl omegactl/connection.cpp omegactl/view.cpp omegactl/main.cpp)
+target_sources(omegactl PRIVATE omegactl/calibrate.cpp)
 target_include_directories(omegactl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(omegactl PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")
 target_link_libraries(omegactl PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_warnings)
+target_link_libraries(omegactl PRIVATE omega_core)

@@ -10,6 +10,7 @@
 #include <deque>
 #include <nlohmann/json.hpp>
 
+#include "omegactl/calibrate.hpp"
 #include "omegactl/connection.hpp"
 #include "omegactl/view.hpp"
 
@@ -177,6 +178,7 @@ int main(int argc, char** argv) {
   watch->add_option("--range", watch_options.range_degps, "Bar full scale in deg/s (default: auto)")
       ->check(CLI::PositiveNumber);
   auto* version = app.add_subcommand("version", "omegactl's and omegad's versions");
+  omega::ctl::CalibrateCommand calibrate(app);
   CLI11_PARSE(app, argc, argv);
 
   std::signal(SIGINT, on_stop_signal);
@@ -187,6 +189,7 @@ int main(int argc, char** argv) {
     if (*get) return command_get(socket, raw_json);
     if (*watch) return command_watch(socket, watch_options);
     if (*version) return command_version(socket);
+    if (calibrate.selected()) return calibrate.run(socket);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "omegactl: %s\n", error.what());
     return 1;

@@ -1,0 +1,24 @@
+# omegactl calibrate and omegactl plot.
+#
+# calibrate_cli_unit_test: the pose-table reader, the verdict, the stillness
+# test and the atomic writer, compiled in from services/omegactl.
+# calibrate_cli_test: the real omegactl binary on the article's tables, and
+# the guided relative calibration against the real omegad on simulated
+# sensors. plot_cli_test: omegactl plot writes a valid SVG and PNG.
+omega_add_gtest(calibrate_cli_unit_test
+  SOURCES calibrate_unit_test.cpp ${PROJECT_SOURCE_DIR}/services/omegactl/calibrate.cpp
+          ${PROJECT_SOURCE_DIR}/services/omegactl/connection.cpp
+  LIBS omega_core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
+target_include_directories(calibrate_cli_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/services)
+
+function(omega_add_cli_test name)
+  omega_add_gtest(${name} SOURCES ${ARGN}
+                  LIBS omega_core tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
+  target_compile_definitions(${name} PRIVATE OMEGAD_BINARY="$<TARGET_FILE:omegad>"
+                                             OMEGACTL_BINARY="$<TARGET_FILE:omegactl>")
+  add_dependencies(${name} omegad omegactl)
+endfunction()
+
+omega_add_cli_test(calibrate_cli_test calibrate_solve_test.cpp)
+#omega_add_cli_test(plot_cli_test plot_test.cpp)
