@@ -12,6 +12,9 @@
 
 #include "omegactl/calibrate.hpp"
 #include "omegactl/connection.hpp"
+#include "omegactl/record.hpp"
+#include "omegactl/replay.hpp"
+#include "omegactl/simulate.hpp"
 #include "omegactl/view.hpp"
 
 #ifndef OMEGA_RELEASE
@@ -179,6 +182,9 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   auto* version = app.add_subcommand("version", "omegactl's and omegad's versions");
   omega::ctl::CalibrateCommand calibrate(app);
+  omega::ctl::RecordCommand record(app);
+  omega::ctl::ReplayCommand replay(app);
+  omega::ctl::SimulateCommand simulate(app);
   CLI11_PARSE(app, argc, argv);
 
   std::signal(SIGINT, on_stop_signal);
@@ -189,6 +195,9 @@ int main(int argc, char** argv) {
     if (*get) return command_get(socket, raw_json);
     if (*watch) return command_watch(socket, watch_options);
     if (*version) return command_version(socket);
+    if (record.selected()) return record.run(socket);
+    if (replay.selected()) return replay.run();
+    if (simulate.selected()) return simulate.run();
     if (calibrate.selected()) return calibrate.run(socket);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "omegactl: %s\n", error.what());

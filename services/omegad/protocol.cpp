@@ -38,9 +38,12 @@ std::optional<std::string> unknown_keys(const json& object, std::string_view cmd
   return std::nullopt;
 }
 
+/// The shortest text that reads back to the same double: a client (and
+/// `omegactl record`) gets exactly the values the pipeline saw and produced,
+/// so a replay can reproduce them bit for bit.
 template <typename Out>
 void append_number(Out& out, double value) {
-  fmt::format_to(std::back_inserter(out), "{:.7g}", value);
+  fmt::format_to(std::back_inserter(out), "{}", value);
 }
 
 void append_vec(fmt::memory_buffer& out, const std::array<double, 3>& v) {

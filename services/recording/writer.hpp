@@ -11,6 +11,9 @@
 
 namespace omega::recording {
 
+/// Now in UTC, ISO 8601 to the second: a header's created_utc.
+[[nodiscard]] std::string current_utc();
+
 class RecordingWriter {
  public:
   static constexpr std::size_t kFlushBytes = 1u << 20;

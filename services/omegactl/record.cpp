@@ -1,0 +1,269 @@
+#include "omegactl/record.hpp"
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "omega/units.hpp"
+#include "omegactl/connection.hpp"
+#include "omegad/calibration_file.hpp"
+#include "omegad/config.hpp"
+#include "omegad/rig.hpp"
+#include "recording/writer.hpp"
+
+namespace omega::ctl {
+namespace {
+
+using nlohmann::json;
+constexpr int kReplyTimeoutMs = 3000;
+
+volatile std::sig_atomic_t g_record_stop = 0;
+void on_record_stop(int) {
+  g_record_stop = 1;
+}
+
+json await_class(Connection& connection, std::string_view cls) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::milliseconds(kReplyTimeoutMs);
+  while (std::chrono::steady_clock::now() < deadline && g_record_stop == 0) {
+    const auto line = connection.read_line(200);
+    if (!line) continue;
+    json message = json::parse(*line, nullptr, false);
+    if (message.is_discarded() || !message.is_object()) continue;
+    const std::string got = message.value("class", "");
+    if (got == "ERROR") throw std::runtime_error("omegad: " + message.value("message", *line));
+    if (got == cls) return message;
+  }
+  throw std::runtime_error(
+      fmt::format("no {} from omegad on {} within {} ms", cls, connection.path(), kReplyTimeoutMs));
+}
+
+/// The header: the pipeline's settings as the daemon builds them from its
+/// configuration (services/omegad/daemon.cpp), checked against what STATUS says.
+recording::RecordingHeader header_for(const service::Config& config, const json& status,
+                                      const std::string& config_file, const std::string& socket,
+                                      const std::string& version,
+                                      recording::ReferenceSource reference) {
+  const auto mismatch = [&](std::string_view what, const std::string& daemon,
+                            const std::string& file) {
+    throw std::runtime_error(fmt::format(
+        "the daemon on {} runs with {} {}, but {} says {}: pass the daemon's own configuration "
+        "with --config",
+        socket, what, daemon, config_file, file));
+  };
+  const json sampling = status.value("sampling", json::object());
+  const int rate = sampling.value("rate_hz", 0);
+  if (rate != config.sampling.rate_hz) {
+    mismatch("sampling.rate_hz", std::to_string(rate), std::to_string(config.sampling.rate_hz));
+  }
+  const std::string kind = status.value("estimator", json::object()).value("kind", "");
+  if (kind != service::to_string(config.estimator.kind)) {
+    mismatch("estimator.kind", kind, std::string(service::to_string(config.estimator.kind)));
+  }
+  const std::string source = status.value("source", "");
+  if (source != service::to_string(config.sensors.source)) {
+    mismatch("sensors.source", source, std::string(service::to_string(config.sensors.source)));
+  }
+
+  recording::RecordingHeader h;
+  h.created_utc = recording::current_utc();
+  h.source = fmt::format("omegad {} on {}, configuration {}", version, socket, config_file);
+  h.simulated = config.sensors.source == service::SensorSource::kSimulated;
+  h.sample_rate_hz = config.sampling.rate_hz;
+  h.accel_range = config.sensors.accel_range;
+  h.gyro_range = config.sensors.gyro_range;
+  h.filter_order = config.filter.order;
+  h.filter_cutoff_hz = config.filter.cutoff_hz;
+  h.estimator_kind = std::string(service::to_string(config.estimator.kind));
+  h.baseline_m = config.estimator.baseline_m;
+  h.sign_axis = config.estimator.sign_axis;
+  h.accel_noise_bandwidth_hz = service::accel_noise_bandwidth_hz(config.sensors);
+  h.reference = reference;
+  if (status.contains("simulation")) h.extra["simulation"] = status["simulation"].dump();
+
+  const json calibration = status.value("calibration", json::object());
+  h.calibration_applied = calibration.value("applied", false);
+  if (h.calibration_applied) {
+    const std::string file = calibration.value("file", "");
+    const service::CalibrationLoad load = service::load_calibration_file(file, config);
+    if (!load.set) {
+      throw std::runtime_error(fmt::format(
+          "the daemon uses the calibration {}, which cannot be read here: {}", file, load.error));
+    }
+    const std::string digest = calibration.value("digest", "");
+    if (load.identity.digest != digest) {
+      throw std::runtime_error(fmt::format(
+          "{} has changed since the daemon loaded it (digest {} here, {} in the daemon): reload "
+          "the daemon (systemctl reload omegad) or restore the file, then record",
+          file, load.identity.digest, digest));
+    }
+    h.calibration = *load.set;
+    h.calibration_file = file;
+    h.calibration_method = load.identity.method;
+    h.calibration_created_utc = load.identity.created_utc;
+    h.calibration_identity = load.identity.identity;
+    h.calibration_digest = digest;
+  }
+  return h;
+}
+
+template <typename T, std::size_t N>
+void read_array(const json& value, std::array<T, N>& out) {
+  if (!value.is_array() || value.size() != N) throw std::runtime_error("bad raw array");
+  for (std::size_t i = 0; i < N; ++i) out[i] = value[i].get<T>();
+}
+
+Vec3 read_vec(const json& value) {
+  std::array<double, 3> v{};
+  read_array(value, v);
+  return Vec3(v[0], v[1], v[2]);
+}
+
+/// One OMEGA message with "raw" back into the pair the daemon's pipeline saw.
+recording::RecordedPair pair_from(const json& m, const recording::RecordingHeader& header,
+                                  bool hardware_synchronous) {
+  recording::RecordedPair row;
+  SamplePair& p = row.pair;
+  p.seq = m.at("seq").get<std::uint64_t>();
+  p.tick_ns = m.at("t_mono_ns").get<MonoNs>();
+  std::uint32_t flags = 0;
+  for (const auto& flag : m.value("flags", json::array())) {
+    const std::string name = flag.get<std::string>();
+    if (name == "synced") flags |= kPairHardwareSync;
+    if (name == "misaligned")
+      flags |= kPairTagMismatch | (hardware_synchronous ? kPairHardwareSync : 0u);
+    if (name == "missed_tick") flags |= kPairAfterMissedTick;
+    if (name == "overrun") flags |= kPairOverrun;
+    if (name == "recovered") flags |= kPairSensorRecovered;
+  }
+  const auto raw = m.find("raw");
+  if (raw == m.end()) {
+    // The daemon sends no raw pair when a read failed: the pipeline held.
+    p.flags = flags | kPairSensorFault;
+    return row;
+  }
+  p.flags = flags;
+  std::array<std::array<std::int16_t, 7>, 2> counts{};
+  read_array(raw->at("counts")[0], counts[0]);
+  read_array(raw->at("counts")[1], counts[1]);
+  std::array<double, 2> temperature{};
+  read_array(raw->at("temperature_c"), temperature);
+  std::array<int, 2> fsync{};
+  read_array(raw->at("fsync"), fsync);
+  read_array(raw->at("read_done_ns"), p.read_done_ns);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& c = counts[i];
+    p.raw[i].accel = {c[0], c[1], c[2]};
+    p.raw[i].temperature = c[3];
+    p.raw[i].gyro = {c[4], c[5], c[6]};
+    p.fsync_tag[i] = static_cast<std::uint8_t>(fsync[i]);
+    // The SI values as sent (the daemon's own); saturation as to_si marks it.
+    const ImuSample from_counts = to_si(p.raw[i], header.accel_range, header.gyro_range);
+    p.imu[i].accel_mps2 = read_vec(raw->at("accel")[i]);
+    p.imu[i].gyro_radps = read_vec(raw->at("gyro")[i]);
+    p.imu[i].temperature_c = temperature[i];
+    p.imu[i].accel_saturated = from_counts.accel_saturated;
+    p.imu[i].gyro_saturated = from_counts.gyro_saturated;
+  }
+  if (header.reference == recording::ReferenceSource::kGyro1) {
+    row.ref_omega = p.imu[0].gyro_radps.dot(header.sign_axis);
+  }
+  return row;
+}
+
+}  // namespace
+
+RecordCommand::RecordCommand(CLI::App& app)
+    : command_(app.add_subcommand(
+          "record", "Record the raw pairs of a running omegad, for omegactl replay")) {
+  command_->add_option("FILE", file_, "The recording to write (CSV, docs/recording.md)")
+      ->required();
+  command_->add_option("--seconds", seconds_, "Stop after this many seconds (default: Ctrl-C)")
+      ->check(CLI::PositiveNumber);
+  command_->add_option("-c,--config", config_,
+                       "The daemon's configuration file, for the pipeline's settings (default "
+                       "/etc/omegad/omegad.toml)");
+  command_
+      ->add_option("--ref", reference_,
+                   "ref_omega column: none, or gyro1 (sensor 1's gyro about the sign axis)")
+      ->check(CLI::IsMember({"none", "gyro1"}));
+  command_->add_flag("--force", force_, "Overwrite FILE if it exists");
+}
+
+bool RecordCommand::selected() const {
+  return command_->parsed();
+}
+
+int RecordCommand::run(const std::string& socket) {
+  std::signal(SIGINT, on_record_stop);
+  std::signal(SIGTERM, on_record_stop);
+  const service::ConfigResult loaded = service::load_config(config_);
+  if (!loaded.config) {
+    std::string message = fmt::format("cannot use {} for the recording's settings:", config_);
+    for (const auto& error : loaded.errors) message += "\n  " + error.to_string();
+    throw std::runtime_error(message + "\n(see docs/configuration.md; --config names the file)");
+  }
+  const service::Config& config = *loaded.config;
+
+  Connection connection(socket);
+  const json version = await_class(connection, "VERSION");
+  connection.send_line(R"({"cmd":"status"})");
+  const json status = await_class(connection, "STATUS");
+  const bool hardware_synchronous =
+      status.value("trigger", json::object()).value("hardware_synchronous", false);
+  const recording::RecordingHeader header =
+      header_for(config, status, config_, socket, version.value("release", "?"),
+                 reference_ == "gyro1" ? recording::ReferenceSource::kGyro1
+                                       : recording::ReferenceSource::kNone);
+  recording::RecordingWriter writer(file_, header, force_);
+  connection.send_line(R"({"cmd":"watch","raw":true})");
+
+  std::uint64_t lost = 0;
+  std::uint64_t faults = 0;
+  std::optional<std::uint64_t> last_seq;
+  std::optional<MonoNs> first_tick;
+  const auto limit_ns = static_cast<MonoNs>(seconds_ * 1e9);
+  auto last_flush = std::chrono::steady_clock::now();
+  bool done = false;
+  while (!done && g_record_stop == 0) {
+    const auto line = connection.read_line(200);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_flush >= std::chrono::seconds(1)) {
+      // Also when the daemon has nothing to send: what came is on the disk.
+      writer.flush();
+      last_flush = now;
+    }
+    if (!line) continue;
+    const json m = json::parse(*line, nullptr, false);
+    if (m.is_discarded() || !m.is_object()) continue;
+    const std::string cls = m.value("class", "");
+    if (cls == "ERROR") throw std::runtime_error("omegad: " + m.value("message", *line));
+    if (cls != "OMEGA") continue;
+    const recording::RecordedPair row = pair_from(m, header, hardware_synchronous);
+    if (!first_tick) first_tick = row.pair.tick_ns;
+    if (limit_ns > 0 && row.pair.tick_ns - *first_tick >= limit_ns) break;
+    if (last_seq && row.pair.seq != *last_seq + 1) lost += row.pair.seq - *last_seq - 1;
+    last_seq = row.pair.seq;
+    if ((row.pair.flags & kPairSensorFault) != 0) ++faults;
+    writer.append(row);
+  }
+  writer.close();
+  std::printf("%llu pairs (%.1f s) written to %s", static_cast<unsigned long long>(writer.rows()),
+              static_cast<double>(writer.rows()) / header.sample_rate_hz, file_.c_str());
+  if (faults > 0) std::printf("; %llu with a failed read", static_cast<unsigned long long>(faults));
+  std::printf("\n");
+  if (lost > 0) {
+    std::fprintf(stderr,
+                 "omegactl: %llu pairs were lost on the way (this client was too slow, or the "
+                 "daemon dropped them): replay differs from the live estimates after each gap\n",
+                 static_cast<unsigned long long>(lost));
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace omega::ctl

@@ -1,0 +1,83 @@
+#include "omegactl/replay.hpp"
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "recording/reader.hpp"
+#include "recording/replay.hpp"
+
+namespace omega::ctl {
+
+ReplayCommand::ReplayCommand(CLI::App& app)
+    : command_(app.add_subcommand(
+          "replay", "Run a recording through the daemon's pipeline offline; estimates as CSV")) {
+  command_->add_option("FILE", file_, "A recording (omegactl record or simulate)")->required();
+  command_->add_option("-o,--output", output_,
+                       "Write the estimates here as CSV, columns named as the OMEGA fields");
+  command_->add_flag("--json", json_, "Print the summary as one JSON object, for scripts");
+  command_->add_option("--filter-order", filter_order_, "Bessel order (default: the recording's)")
+      ->check(CLI::Range(1, 8));
+  command_->add_option("--cutoff", cutoff_hz_, "Bessel cut-off in Hz (default: the recording's)")
+      ->check(CLI::PositiveNumber);
+  command_
+      ->add_option("--estimator", estimator_,
+                   "fused, centripetal or tangential (default: the recording's)")
+      ->check(CLI::IsMember({"fused", "centripetal", "tangential"}));
+}
+
+bool ReplayCommand::selected() const {
+  return command_->parsed();
+}
+
+int ReplayCommand::run() {
+  recording::RecordingReader reader(file_);
+  recording::ReplayOverrides overrides;
+  overrides.filter_order = filter_order_;
+  overrides.filter_cutoff_hz = cutoff_hz_;
+  overrides.estimator_kind = estimator_;
+
+  std::FILE* out = nullptr;
+  if (!output_.empty()) {
+    out = std::fopen(output_.c_str(), "w");
+    if (out == nullptr) {
+      throw std::runtime_error(
+          fmt::format("cannot write {}: {}; check the directory", output_, std::strerror(errno)));
+    }
+  }
+  const bool with_reference = reader.has_reference();
+  std::string buffer;
+  if (out != nullptr) buffer = recording::estimates_csv_header(with_reference);
+  const auto drain = [&] {
+    if (out == nullptr || buffer.empty()) return;
+    if (std::fwrite(buffer.data(), 1, buffer.size(), out) != buffer.size()) {
+      throw std::runtime_error(fmt::format("writing {} failed: {}", output_, std::strerror(errno)));
+    }
+    buffer.clear();
+  };
+  recording::ReplayResult result;
+  try {
+    result = recording::replay(reader, overrides, [&](const recording::ReplayStep& step) {
+      if (out == nullptr) return;
+      recording::append_estimates_row(buffer, step.values, with_reference, step.reference);
+      if (buffer.size() > (1u << 16)) drain();
+    });
+    drain();
+  } catch (...) {
+    if (out != nullptr) std::fclose(out);
+    throw;
+  }
+  if (out != nullptr && std::fclose(out) != 0) {
+    throw std::runtime_error(fmt::format("writing {} failed: {}", output_, std::strerror(errno)));
+  }
+  const std::string summary = json_ ? recording::format_summary_json(result, file_)
+                                    : recording::format_summary(result, file_);
+  std::fputs(summary.c_str(), stdout);
+  if (!json_ && out != nullptr) std::printf("estimates written to %s\n", output_.c_str());
+  return 0;
+}
+
+}  // namespace omega::ctl

@@ -1,0 +1,31 @@
+// omegactl replay FILE: a recording through the same pipeline the daemon
+// runs, offline, with the estimates as CSV and, when the recording has a
+// reference, the article's Table 1 summary.
+#pragma once
+
+#include <optional>
+#include <string>
+
+namespace CLI {
+class App;
+}
+
+namespace omega::ctl {
+
+class ReplayCommand {
+ public:
+  explicit ReplayCommand(CLI::App& app);
+  [[nodiscard]] bool selected() const;
+  int run();
+
+ private:
+  CLI::App* command_;
+  std::string file_;
+  std::string output_;
+  bool json_ = false;
+  std::optional<int> filter_order_;
+  std::optional<double> cutoff_hz_;
+  std::optional<std::string> estimator_;
+};
+
+}  // namespace omega::ctl

@@ -1,0 +1,111 @@
+// omegactl record against the real omegad on simulated sensors, then replay:
+// from the first pipeline restart inside the recording (forced by a trigger
+// stall longer than the pipeline's max_gap_s), every published value is
+// reproduced bit for bit. Before it the replay's filters started on the
+// first recorded pair, the daemon's long before, so those pairs are not
+// compared.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "../services/daemon_process.hpp"
+#include "recording/reader.hpp"
+#include "recording/replay.hpp"
+
+namespace omega::recording {
+namespace {
+
+using nlohmann::json;
+
+double field(const json& m, const char* name) {
+  return m.contains(name) ? m[name].get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+
+TEST(RecordE2e, ReplayReproducesTheDaemonsPublishedValuesBitForBit) {
+  test::TempDir dir;
+  const std::string config = test::SimConfig()
+                                 .set("simulation", "stall_trigger_at_s", 3.0)
+                                 .set("simulation", "stall_trigger_for_s", 0.5)
+                                 .text();
+  test::DaemonProcess daemon(dir, config);
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+
+  // A second client watches the published values while omegactl records.
+  test::LineClient watcher(daemon.socket());
+  ASSERT_TRUE(watcher.connected());
+  ASSERT_FALSE(watcher.request(R"({"cmd":"watch"})", "WATCH").is_null());
+
+  const std::string file = dir.file("live.csv");
+  test::ExitStatus recorded;
+  std::thread recorder([&] {
+    recorded = test::run_program({OMEGACTL_BINARY, "--socket", daemon.socket(), "record", file,
+                                  "--seconds", "4", "--config", dir.file("omegad.toml")},
+                                 dir.file("record.out"), dir.file("record.err"), 20000);
+  });
+  std::map<std::uint64_t, json> published;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+  while (std::chrono::steady_clock::now() < until) {
+    const json m = watcher.read_json(500);
+    if (m.is_object() && m.value("class", "") == "OMEGA")
+      published[m["seq"].get<std::uint64_t>()] = m;
+  }
+  recorder.join();
+  ASSERT_TRUE(recorded.exited) << test::read_file(dir.file("record.err"));
+  ASSERT_EQ(recorded.code, 0) << test::read_file(dir.file("record.err"));
+
+  RecordingReader reader(file);
+  EXPECT_TRUE(reader.header().simulated);
+  EXPECT_EQ(reader.header().sample_rate_hz, 200.0);
+  std::size_t restarts = 0;
+  std::size_t compared = 0;
+  std::size_t with_omega = 0;
+  std::size_t rows = 0;
+  replay(reader, {}, [&](const ReplayStep& step) {
+    ++rows;
+    if ((step.output.pipeline_flags & kPipelineRestarted) != 0) ++restarts;
+    if (restarts < 2) return;  // the replay's own start, then the stall's restart
+    const auto it = published.find(step.values.seq);
+    ASSERT_NE(it, published.end()) << "seq " << step.values.seq << " was not seen by the watcher";
+    const json& m = it->second;
+    EXPECT_EQ(m["t_mono_ns"].get<MonoNs>(), step.values.t_mono_ns);
+    const PublishedValues& v = step.values;
+    EXPECT_TRUE(same_bits(field(m, "omega"), v.omega)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "sigma"), v.sigma)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "omega_c"), v.omega_c)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "omega_t"), v.omega_t)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "alpha"), v.alpha)) << "seq " << v.seq;
+    if (m.contains("gyro")) {
+      for (std::size_t i = 0; i < 2; ++i) {
+        for (std::size_t j = 0; j < 3; ++j) {
+          EXPECT_TRUE(same_bits(m["gyro"][i][j].get<double>(), v.gyro[i](static_cast<int>(j))));
+        }
+      }
+    }
+    json flags = json::array();
+    for (int bit = 0; bit < kPublishedFlagCount; ++bit) {
+      if ((v.flags & (1u << bit)) != 0) flags.push_back(std::string(published_flag_name(bit)));
+    }
+    EXPECT_EQ(m["flags"], flags) << "seq " << v.seq;
+    ++compared;
+    if (std::isfinite(v.omega)) ++with_omega;
+  });
+  EXPECT_GE(rows, 600u) << "4 s at 200 Hz, less the 0.5 s stall";
+  EXPECT_EQ(restarts, 2u) << "the stall must fall inside the recording";
+  // The daemon was up about a second before the recording; the stall came at
+  // 3 s: at least 1.5 s of pairs follow it, most of them with an estimate.
+  EXPECT_GE(compared, 300u);
+  EXPECT_GE(with_omega, 200u);
+  EXPECT_FALSE(::testing::Test::HasFailure()) << test::read_file(dir.file("record.out"));
+  daemon.terminate();
+}
+
+}  // namespace
+}  // namespace omega::recording
