@@ -17,7 +17,9 @@ include(cmake/Dependencies.cmake)
 include(cmake/Warnings.cmake)
 
 if(OMEGA_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # -O1: unoptimised Eigen is tens of times slower, too slow for the daemon's
+  # end-to-end tests to keep their cadence; -O1 keeps the reports exact.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -18,6 +18,11 @@ function(omega_add_gtest name)
   if(ARG_LABELS)
     list(APPEND properties LABELS "${ARG_LABELS}")
   endif()
+  # End-to-end tests measure the daemon's cadence: other tests running beside
+  # them on a small machine would be measured too.
+  if("e2e" IN_LIST ARG_LABELS)
+    list(APPEND properties RUN_SERIAL TRUE)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ${properties})
 endfunction()
 

@@ -23,7 +23,9 @@ dpkg-deb --ctrl-tarfile "$deb" | tar -tf - | grep -q conffiles || fail "no conff
 
 [ "$install" = --install ] || exit 0
 [ "$arch" = "$(dpkg --print-architecture)" ] || fail "cannot install a $arch package on $(dpkg --print-architecture)"
-apt-get install -y -qq "$(realpath "$deb")" >/dev/null
+as_root=()
+[ "$(id -u)" -eq 0 ] || as_root=(sudo)
+"${as_root[@]}" apt-get install -y -qq "$(realpath "$deb")" >/dev/null
 /usr/bin/omegad --version
 /usr/bin/omegactl --help >/dev/null
 /usr/bin/omegad --check-config /etc/omegad/omegad.toml

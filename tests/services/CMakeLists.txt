@@ -31,4 +31,4 @@ else()
   add_test(NAME omegad_python_client
            COMMAND sh -c "echo 'python3 not found: install python3 to test services/clients/python'; exit 1")
 endif()
-set_tests_properties(omegad_python_client PROPERTIES TIMEOUT 120 LABELS e2e)
+set_tests_properties(omegad_python_client PROPERTIES TIMEOUT 120 LABELS e2e RUN_SERIAL TRUE)
