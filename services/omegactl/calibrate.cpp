@@ -422,9 +422,13 @@ Stillness judge_stillness(const PoseSamples& samples) {
       }
     }
   }
-  if (samples.faults > 0) {
-    out.reason = fmt::format("{} pairs had sensor faults; check the wiring and omegactl status",
-                             samples.faults);
+  // A faulted pair carries no estimate and is left out of the averages; a
+  // few are harmless to a still pose, many mean the rig is not healthy.
+  if (samples.faults * 10 > samples.accel[0].size()) {
+    out.reason = fmt::format(
+        "{} pairs were faulted (failed reads or misaligned strobes) against {} good ones; check "
+        "the wiring and omegactl status",
+        samples.faults, samples.accel[0].size());
     return out;
   }
   out.still = moving.empty();

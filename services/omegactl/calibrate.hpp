@@ -110,7 +110,9 @@ void write_file_atomically(const std::string& path, std::string_view text);
 struct PoseSamples {
   std::array<std::vector<Vec3>, 2> accel;
   std::array<std::vector<Vec3>, 2> gyro;
-  std::size_t faults = 0;  ///< pairs flagged "fault" (no values), not in the vectors
+  /// Pairs flagged "fault", not in the vectors; more than a tenth of the
+  /// good ones make the pose unusable.
+  std::size_t faults = 0;
 };
 
 /// Stillness limits. The MPU-9150 at its widest DLPF scatters by ~7 mg and

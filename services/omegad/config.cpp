@@ -393,6 +393,11 @@ void read_log(const toml::table* t, LogConfig& c, Errors& e) {
 
 void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
   TableReader r(t, "simulation", e);
+  r.choice("profile", c.profile,
+           {{"pendulum", std::string("pendulum")}, {"poses", std::string("poses")}});
+  r.number("pose_hold_s", c.pose_hold_s, 0.1, 3600.0, " seconds");
+  r.number("pose_move_s", c.pose_move_s, 0.05, 3600.0, " seconds");
+  r.integer("pose_count", c.pose_count, 2, 1000, "");
   r.number("sensor1_radius_m", c.sensor1_radius_m, 0.0, 100.0, " metres from the pivot", true);
   r.number("release_deg", c.release_deg, 0.0, 90.0, " degrees from the vertical", true);
   r.number("release_after_s", c.release_after_s, 0.0, 3600.0, " seconds after start-up");
@@ -402,7 +407,8 @@ void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
   r.choice("sensor_errors", c.sensor_errors,
            {{"residual", SimErrors::kResidual},
             {"noise", SimErrors::kNoise},
-            {"none", SimErrors::kNone}});
+            {"none", SimErrors::kNone},
+            {"uncalibrated", SimErrors::kUncalibrated}});
   r.number("clock_error_ppm", c.clock_error_ppm, -1000.0, 1000.0, " ppm");
   r.number("stall_trigger_at_s", c.stall_trigger_at_s, 0.0, 1e6,
            " seconds after start (0 = never)");
@@ -587,6 +593,7 @@ std::string_view to_string(SimErrors errors) noexcept {
     case SimErrors::kResidual: return "residual";
     case SimErrors::kNoise: return "noise";
     case SimErrors::kNone: return "none";
+    case SimErrors::kUncalibrated: return "uncalibrated";
   }
   return "?";
 }

@@ -27,7 +27,7 @@ enum class ClockSourceKind : std::uint8_t { kInternal, kPllGyroX, kExternal32k, 
 enum class EdgeKind : std::uint8_t { kRising, kFalling };
 /// What the simulated chips add to the truth: what remains after a good
 /// calibration (bias, scale, misalignment) plus white noise; noise only; nothing.
-enum class SimErrors : std::uint8_t { kResidual, kNoise, kNone };
+enum class SimErrors : std::uint8_t { kResidual, kNoise, kNone, kUncalibrated };
 
 struct SensorsConfig {
   SensorSource source = SensorSource::kHardware;
@@ -116,6 +116,14 @@ struct LogConfig {
 /// arm (body position (-r, 0, 0): X points towards the pivot), sensor 2 at
 /// sensor 1 + estimator.baseline_m.
 struct SimulationConfig {
+  /// "pendulum": the article's swinging arm. "poses": the body held still in
+  /// a cycle of pose_count orientations drawn from seed, pose_hold_s each and
+  /// turned to the next over pose_move_s, as an operator sets calibration
+  /// poses by hand (to rehearse and test `omegactl calibrate`).
+  std::string profile = "pendulum";
+  double pose_hold_s = 4.0;
+  double pose_move_s = 1.0;
+  int pose_count = 8;
   double sensor1_radius_m = 1.77;
   double release_deg = 30.0;
   /// The arm is held at release_deg from start-up until this long after it,

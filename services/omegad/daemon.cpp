@@ -396,6 +396,13 @@ ordered_json Daemon::status_json() const {
   s["uptime_s"] = static_cast<double>(clock_.now() - start_ns_) / 1e9;
   s["ready"] = ready_;
   s["source"] = to_string(config_.sensors.source);
+  // For omegactl calibrate: whom to send SIGHUP, and what a new calibration
+  // record must be taken with to be accepted (calibration_file.cpp).
+  s["pid"] = static_cast<long long>(getpid());
+  const Vec3& baseline = config_.estimator.baseline_m;
+  s["configuration"] = {{"accel_range", to_string(config_.sensors.accel_range)},
+                        {"gyro_range", to_string(config_.sensors.gyro_range)},
+                        {"baseline_m", {baseline.x(), baseline.y(), baseline.z()}}};
   s["sampling"] = {{"rate_hz", config_.sampling.rate_hz},
                    {"measured_rate_hz", pair_rate_hz_},
                    {"chip_rate_hz", config_.sensors.sample_rate_hz},
@@ -470,7 +477,7 @@ ordered_json Daemon::status_json() const {
   if (!realtime_.problems.empty()) s["realtime"]["problems"] = realtime_.problems;
   if (rig_->simulated()) {
     const SimulationConfig& sim = config_.simulation;
-    s["simulation"] = {{"profile", "pendulum"},
+    s["simulation"] = {{"profile", sim.profile},
                        {"release_deg", sim.release_deg},
                        {"rerelease_period_s", sim.rerelease_period_s},
                        {"sensor1_radius_m", sim.sensor1_radius_m},

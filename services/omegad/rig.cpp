@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <numbers>
+#include <vector>
 
 #include "gpio/fake_gpio.hpp"
 #include "gpio/gpio_errors.hpp"
@@ -17,6 +19,7 @@
 #include "mpu9150/fake_mpu9150.hpp"
 #include "omega/sim/imu_errors.hpp"
 #include "omega/sim/pendulum.hpp"
+#include "omega/sim/poses.hpp"
 #include "omega/sim/rig.hpp"
 #include "omega/sim/signal_source.hpp"
 
@@ -181,6 +184,48 @@ SensorRig::SensorRig(const Config& config, const RigPlan& plan, Clock& clock)
 
 SensorRig::~SensorRig() = default;
 
+namespace {
+
+/// simulation.profile = "poses": the body held still in a cycle of
+/// orientations, each for hold_s, then turned to the next over move_s by a
+/// raised-cosine slew about the body origin (so the rate and its derivative
+/// are continuous and the turn shows in both gyros and accelerometers).
+/// Before sim time 0 it rests in the first pose.
+class StillPosesMotion final : public sim::MotionProfile {
+ public:
+  StillPosesMotion(std::vector<sim::Quat> poses, double hold_s, double move_s)
+      : poses_(std::move(poses)), hold_s_(hold_s), move_s_(move_s) {}
+
+  [[nodiscard]] sim::RigidState state(double t) const override {
+    const double period = hold_s_ + move_s_;
+    const double since = std::max(t, 0.0);
+    const double cycles = std::floor(since / period);
+    const double phase = since - cycles * period;
+    const auto k = static_cast<std::size_t>(cycles) % poses_.size();
+    sim::RigidState s;
+    s.orientation = poses_[k];
+    if (phase < hold_s_) return s;
+    const sim::Quat& next = poses_[(k + 1) % poses_.size()];
+    const Eigen::AngleAxisd turn(poses_[k].conjugate() * next);  // in body axes
+    const double x = std::numbers::pi * (phase - hold_s_) / move_s_;
+    const double fraction = 0.5 * (1.0 - std::cos(x));
+    const double rate = 0.5 * std::numbers::pi / move_s_ * std::sin(x);
+    const double accel =
+        0.5 * std::numbers::pi * std::numbers::pi / (move_s_ * move_s_) * std::cos(x);
+    s.orientation = poses_[k] * sim::Quat(Eigen::AngleAxisd(fraction * turn.angle(), turn.axis()));
+    s.omega = rate * turn.angle() * turn.axis();
+    s.alpha = accel * turn.angle() * turn.axis();
+    return s;
+  }
+
+ private:
+  std::vector<sim::Quat> poses_;
+  double hold_s_;
+  double move_s_;
+};
+
+}  // namespace
+
 void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock& clock) {
   const SimulationConfig& s = config.simulation;
   sim::PendulumParams pendulum = sim::article_pendulum(s.release_deg, s.damping_per_s);
@@ -197,13 +242,22 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
       errors = {sim::ImuErrors::datasheet_noise(), sim::ImuErrors::datasheet_noise()};
       break;
     case SimErrors::kNone: errors = {sim::ImuErrors::ideal(), sim::ImuErrors::ideal()}; break;
+    case SimErrors::kUncalibrated:
+      errors = sim::draw_rig_errors(sim::ErrorSigmas::uncalibrated(), s.seed);
+      break;
   }
   const sim::SourceNoise noise{.seed = s.seed,
                                .accel_bandwidth_hz = accel_noise_bandwidth_hz(config.sensors),
                                .gyro_bandwidth_hz = gyro_noise_bandwidth_hz(config.sensors)};
   try {
     sim::check_rig(rig);
-    motion_ = std::make_shared<const sim::PendulumMotion>(pendulum);
+    if (s.profile == "poses") {
+      motion_ = std::make_shared<const StillPosesMotion>(
+          sim::random_orientations(static_cast<std::size_t>(s.pose_count), s.seed), s.pose_hold_s,
+          s.pose_move_s);
+    } else {
+      motion_ = std::make_shared<const sim::PendulumMotion>(pendulum);
+    }
     // Sim time 0 is the first release: held until then, the arm is at rest
     // while the chips come up and the estimators start, and a user sees the
     // swing begin.
@@ -245,13 +299,17 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
         std::move(trigger_), clock, from, from + static_cast<MonoNs>(s.stall_trigger_for_s * 1e9));
   }
   description_ = fmt::format(
-      "simulated: the article's pendulum released from {} deg (again every {} s), sensor 1 at "
+      "simulated: {}, sensor 1 at "
       "{} m from the pivot, baseline [{}, {}, {}] m, sensor errors \"{}\"; two fake MPU-9150 at "
       "0x{:02x}/0x{:02x} on a {} kHz fake bus; trigger {}",
-      s.release_deg, s.rerelease_period_s, s.sensor1_radius_m, config.estimator.baseline_m.x(),
-      config.estimator.baseline_m.y(), config.estimator.baseline_m.z(), to_string(s.sensor_errors),
-      config.sensors.addresses[0], config.sensors.addresses[1], config.sensors.bus_khz,
-      to_string(config.trigger.mode));
+      s.profile == "poses"
+          ? fmt::format("the body held still in {} orientations, {} s each, {} s to turn",
+                        s.pose_count, s.pose_hold_s, s.pose_move_s)
+          : fmt::format("the article's pendulum released from {} deg (again every {} s)",
+                        s.release_deg, s.rerelease_period_s),
+      s.sensor1_radius_m, config.estimator.baseline_m.x(), config.estimator.baseline_m.y(),
+      config.estimator.baseline_m.z(), to_string(s.sensor_errors), config.sensors.addresses[0],
+      config.sensors.addresses[1], config.sensors.bus_khz, to_string(config.trigger.mode));
 }
 
 void SensorRig::build_hardware(const Config& config, const RigPlan& plan, Clock& clock) {

@@ -24,7 +24,7 @@
 namespace omega {
 class FakeMpu9150;
 namespace sim {
-class PendulumMotion;
+class MotionProfile;
 class SimulatedImuSource;
 }  // namespace sim
 }  // namespace omega
@@ -102,7 +102,7 @@ class SensorRig {
   std::string description_;
   // Declaration order is destruction order reversed: the simulated parts
   // outlive the bus that routes to them and the drivers that use it.
-  std::shared_ptr<const sim::PendulumMotion> motion_;
+  std::shared_ptr<const sim::MotionProfile> motion_;
   std::array<std::unique_ptr<sim::SimulatedImuSource>, 2> sources_;
   std::array<std::unique_ptr<FakeMpu9150>, 2> chips_;
   std::unique_ptr<I2cBus> bus_;

@@ -20,5 +20,5 @@ function(omega_add_cli_test name)
   add_dependencies(${name} omegad omegactl)
 endfunction()
 
-omega_add_cli_test(calibrate_cli_test calibrate_solve_test.cpp)
+omega_add_cli_test(calibrate_cli_test calibrate_solve_test.cpp calibrate_guided_test.cpp)
 #omega_add_cli_test(plot_cli_test plot_test.cpp)

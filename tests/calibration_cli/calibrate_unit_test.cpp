@@ -157,9 +157,12 @@ TEST(Stillness, VibrationIsRejectedByTheAccelerometerScatter) {
 
 TEST(Stillness, FaultsAndTooFewSamplesAreNotStill) {
   PoseSamples s = still_samples(100, 0.007, 0.09, 5);
-  s.faults = 3;
+  s.faults = 10;  // a few are left out of the averages, harmlessly
+  EXPECT_TRUE(judge_stillness(s).still);
+  s.faults = 11;
   EXPECT_FALSE(judge_stillness(s).still);
-  EXPECT_THAT(judge_stillness(s).reason, HasSubstr("3 pairs had sensor faults"));
+  EXPECT_THAT(judge_stillness(s).reason, HasSubstr("11 pairs were faulted"));
+  EXPECT_THAT(judge_stillness(s).reason, HasSubstr("against 100 good ones"));
   EXPECT_FALSE(judge_stillness(still_samples(1, 0.0, 0.0, 6)).still);
 }
 

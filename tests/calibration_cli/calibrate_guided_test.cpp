@@ -1,0 +1,170 @@
+// omegactl calibrate relative against the real omegad on simulated sensors:
+// chips fresh from the reel (sensor_errors = "uncalibrated") on a body held
+// still in a cycle of orientations (simulation.profile = "poses"). Enter is
+// read from a file, so the procedure runs unattended; the simulated body
+// turns on its own schedule, so some takes land on a turn and must be
+// rejected by the stillness test. The map written must be the one the
+// simulator's error model implies, and omegad must load it on SIGHUP.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <string>
+#include <vector>
+
+#include "daemon_process.hpp"
+#include "omega/calibration_record.hpp"
+#include "omega/sim/imu_errors.hpp"
+
+namespace omega {
+namespace {
+
+using test::DaemonProcess;
+using test::LineClient;
+using test::read_file;
+using test::SimConfig;
+using test::TempDir;
+using ::testing::HasSubstr;
+
+/// Runs omegactl with stdin from `stdin_path`; returns the exit code (-1 on
+/// a time-out or a signal).
+int run_with_stdin(const std::vector<std::string>& argv, const std::string& stdin_path,
+                   const std::string& out_path, int timeout_ms) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, stdin_path.c_str(), O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  int raw = 0;
+  while (waitpid(pid, &raw, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &raw, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+}
+
+TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsIt) {
+  TempDir dir;
+  const std::string calibration = dir.file("calibration.toml");
+  constexpr std::int64_t kSeed = 7;
+  SimConfig config;
+  config.set("simulation", "profile", "poses")
+      .set("simulation", "pose_hold_s", 2.0)
+      .set("simulation", "pose_move_s", 0.5)
+      .set("simulation", "sensor_errors", "uncalibrated")
+      .set("simulation", "seed", kSeed)
+      .set("calibration", "file", calibration)
+      .set("calibration", "required", false);
+  DaemonProcess daemon(dir, config.text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+
+  // Far more Enters than poses: the rejected takes are retried.
+  test::write_file(dir.file("enter.txt"), std::string(400, '\n'));
+  const std::string out = dir.file("calibrate.out");
+  const int code = run_with_stdin({OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate",
+                                   "relative", "--samples", "100", "--identity", "simulated poses"},
+                                  dir.file("enter.txt"), out, 90000);
+  const std::string transcript = read_file(out);
+  ASSERT_EQ(code, 0) << transcript << daemon.log();
+  EXPECT_THAT(transcript, HasSubstr("Pose 6 of 6"));
+  EXPECT_THAT(transcript, HasSubstr("pose 6 accepted"));
+  // Takes that straddle a turn are refused by the gyro scatter.
+  EXPECT_THAT(transcript, HasSubstr("rejected: the body moved: sensor"));
+  EXPECT_THAT(transcript, HasSubstr("verdict: good"));
+  EXPECT_THAT(transcript, HasSubstr("omegad reloaded: loaded " + calibration));
+
+  const CalibrationRecord record = parse_calibration_toml(read_file(calibration), calibration);
+  EXPECT_EQ(record.method, CalibrationMethod::kRelative);
+  EXPECT_EQ(record.configuration.identity, "simulated poses");
+  ASSERT_TRUE(record.configuration.accel_range.has_value());
+  EXPECT_EQ(*record.configuration.accel_range, AccelRange::k4g);  // config/sim.toml
+  ASSERT_TRUE(record.configuration.gyro_range.has_value());
+  EXPECT_EQ(*record.configuration.gyro_range, GyroRange::k500dps);
+  ASSERT_TRUE(record.configuration.baseline_m.has_value());
+  EXPECT_NEAR(record.configuration.baseline_m->x(), 0.533, 1e-12);
+  EXPECT_TRUE(record.set.accel[0].is_identity());  // no calibration before: sensor 1 is the frame
+  ASSERT_EQ(record.accel_fits[1].size(), 1u);
+  EXPECT_EQ(record.accel_fits[1][0].pose_residuals.size(), 6u);
+
+  // The simulator's chips read G_i f + b_i of the same specific force f at
+  // rest, so sensor 2 maps into sensor 1 by K = G1 G2^-1, c = b1 - K b2.
+  const auto errors =
+      sim::draw_rig_errors(sim::ErrorSigmas::uncalibrated(), static_cast<std::uint64_t>(kSeed));
+  const Mat3 g1 = errors[0].accel.gain();
+  const Mat3 g2 = errors[1].accel.gain();
+  const Mat3 k_true = g1 * g2.inverse();
+  const Vec3 c_true = errors[0].accel.bias - k_true * errors[1].accel.bias;
+  const AffineMap& fitted = record.set.accel[1];
+  // 100 samples of 7 mg noise per pose average to 0.7 mg; six poses at a
+  // condition number of ~5 leave ~1e-3 on K and well under 1 mg on c
+  // (measured: 1.7e-3 and 0.2 mg). The chips' errors are 10 to 30 times the
+  // limits: an identity or a transposed map fails.
+  EXPECT_GT((k_true - Mat3::Identity()).cwiseAbs().maxCoeff(), 0.02);
+  EXPECT_GT(c_true.cwiseAbs().maxCoeff(), 0.02 * kStandardGravity);
+  EXPECT_LT((fitted.matrix - k_true).cwiseAbs().maxCoeff(), 5e-3) << "fitted\n"
+                                                                  << fitted.matrix << "\ntrue\n"
+                                                                  << k_true;
+  EXPECT_LT((fitted.offset - c_true).cwiseAbs().maxCoeff(), 2e-3 * kStandardGravity)
+      << fitted.offset.transpose() << " vs " << c_true.transpose();
+  EXPECT_LT(record.accel_fits[1][0].rms_residual, 2e-3 * kStandardGravity);
+
+  // omegad applies it: STATUS says so, and its estimates are flagged.
+  LineClient client(daemon.socket());
+  const nlohmann::json status = client.request(R"({"cmd":"status"})", "STATUS", 3000);
+  ASSERT_FALSE(status.is_null());
+  EXPECT_EQ(status["calibration"]["applied"], true);
+  EXPECT_EQ(status["calibration"]["method"], "relative");
+  EXPECT_EQ(status["calibration"]["identity"], "simulated poses");
+  EXPECT_EQ(status["calibration"]["last_reload"]["ok"], true);
+  EXPECT_EQ(status["pid"], daemon.pid());
+  EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: calibration loaded " + calibration));
+  EXPECT_FALSE(daemon.exited());
+}
+
+TEST(CalibrateGuided, ClosedInputStopsWithoutWritingAnything) {
+  TempDir dir;
+  const std::string calibration = dir.file("calibration.toml");
+  SimConfig config;
+  config.set("simulation", "profile", "poses").set("calibration", "file", calibration);
+  config.set("calibration", "required", false);
+  DaemonProcess daemon(dir, config.text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  test::write_file(dir.file("enter.txt"), "\n");
+  const std::string out = dir.file("calibrate.out");
+  const int code = run_with_stdin(
+      {OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate", "relative", "-n", "20"},
+      dir.file("enter.txt"), out, 30000);
+  EXPECT_EQ(code, 1);
+  EXPECT_THAT(read_file(out), HasSubstr("input closed before pose 2 was taken; nothing written"));
+  EXPECT_FALSE(std::filesystem::exists(calibration));
+}
+
+TEST(CalibrateGuided, NoOutputAndNoCalibrationFileIsAnErrorThatSaysWhatToSet) {
+  TempDir dir;
+  DaemonProcess daemon(dir, SimConfig().text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  test::write_file(dir.file("enter.txt"), "\n");
+  const std::string out = dir.file("calibrate.out");
+  const int code =
+      run_with_stdin({OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate", "six"},
+                     dir.file("enter.txt"), out, 30000);
+  EXPECT_EQ(code, 1);
+  EXPECT_THAT(read_file(out), HasSubstr("omegad has no calibration.file and no --output was "
+                                        "given; pass --output FILE"));
+}
+
+}  // namespace
+}  // namespace omega
