@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -19,6 +20,9 @@ ReplayCommand::ReplayCommand(CLI::App& app)
   command_->add_option("-o,--output", output_,
                        "Write the estimates here as CSV, columns named as the OMEGA fields");
   command_->add_flag("--json", json_, "Print the summary as one JSON object, for scripts");
+  command_->add_flag("--smooth", smooth_,
+                     "Add a forward-backward smoothed fused estimate (omega_smooth, "
+                     "sigma_smooth); holds the whole recording in memory");
   command_->add_option("--filter-order", filter_order_, "Bessel order (default: the recording's)")
       ->check(CLI::Range(1, 8));
   command_->add_option("--cutoff", cutoff_hz_, "Bessel cut-off in Hz (default: the recording's)")
@@ -50,7 +54,10 @@ int ReplayCommand::run() {
   }
   const bool with_reference = reader.has_reference();
   std::string buffer;
-  if (out != nullptr) buffer = recording::estimates_csv_header(with_reference);
+  if (out != nullptr) {
+    buffer = recording::estimates_csv_header(with_reference);
+    if (smooth_) buffer.insert(buffer.size() - 1, ",omega_smooth,sigma_smooth");
+  }
   const auto drain = [&] {
     if (out == nullptr || buffer.empty()) return;
     if (std::fwrite(buffer.data(), 1, buffer.size(), out) != buffer.size()) {
@@ -60,11 +67,27 @@ int ReplayCommand::run() {
   };
   recording::ReplayResult result;
   try {
-    result = recording::replay(reader, overrides, [&](const recording::ReplayStep& step) {
-      if (out == nullptr) return;
-      recording::append_estimates_row(buffer, step.values, with_reference, step.reference);
-      if (buffer.size() > (1u << 16)) drain();
-    });
+    if (smooth_) {
+      result = recording::replay_smoothed(
+          reader, overrides,
+          [&](const recording::ReplayStep& step, double smoothed, double smoothed_sigma) {
+            if (out == nullptr) return;
+            recording::append_estimates_row(buffer, step.values, with_reference, step.reference);
+            buffer.pop_back();  // the newline: two more columns follow
+            for (const double v : {smoothed, smoothed_sigma}) {
+              buffer.push_back(',');
+              if (std::isfinite(v)) buffer += fmt::format("{}", v);
+            }
+            buffer.push_back('\n');
+            if (buffer.size() > (1u << 16)) drain();
+          });
+    } else {
+      result = recording::replay(reader, overrides, [&](const recording::ReplayStep& step) {
+        if (out == nullptr) return;
+        recording::append_estimates_row(buffer, step.values, with_reference, step.reference);
+        if (buffer.size() > (1u << 16)) drain();
+      });
+    }
     drain();
   } catch (...) {
     if (out != nullptr) std::fclose(out);

@@ -23,6 +23,7 @@ class ReplayCommand {
   std::string file_;
   std::string output_;
   bool json_ = false;
+  bool smooth_ = false;
   std::optional<int> filter_order_;
   std::optional<double> cutoff_hz_;
   std::optional<std::string> estimator_;

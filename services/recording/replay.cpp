@@ -6,6 +6,8 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 
+#include "recording/smooth.hpp"
+
 namespace omega::recording {
 namespace {
 
@@ -171,6 +173,43 @@ ReplayResult replay(RecordingReader& reader, const ReplayOverrides& overrides,
   return result;
 }
 
+ReplayResult replay_smoothed(RecordingReader& reader, const ReplayOverrides& overrides,
+                             const std::function<void(const ReplayStep&, double, double)>& sink) {
+  std::vector<RecordedPair> rows;
+  std::vector<ReplayStep> steps;
+  std::vector<double> forward_omega;
+  std::vector<double> forward_sigma;
+  std::vector<double> reference;
+  ReplayResult result = replay(reader, overrides, [&](const ReplayStep& step) {
+    rows.push_back(*step.row);
+    steps.push_back(step);
+    steps.back().row = nullptr;
+    const Estimate& f = step.output.fused;
+    const bool trusted = (step.output.pipeline_flags & kPipelineHeld) == 0 &&
+                         (f.flags & (kEstNotConverged | kEstInvalidInput)) == 0;
+    forward_omega.push_back(trusted ? f.omega : std::numeric_limits<double>::quiet_NaN());
+    forward_sigma.push_back(f.sigma);
+    reference.push_back(step.reference);
+  });
+  std::vector<SamplePair> pairs;
+  pairs.reserve(rows.size());
+  for (const RecordedPair& row : rows) pairs.push_back(row.pair);
+  const SmoothedSeries smoothed =
+      smooth_two_filter(pairs, result.config, forward_omega, forward_sigma);
+  if (result.summary) {
+    const std::size_t half = metrics::half_window(result.config.sample_rate_hz);
+    result.summary->smoothed = metrics::accumulate_errors(
+        smoothed.omega, smoothed.sigma, reference, metrics::find_extrema(reference, half), half);
+  }
+  if (sink) {
+    for (std::size_t k = 0; k < steps.size(); ++k) {
+      steps[k].row = &rows[k];
+      sink(steps[k], smoothed.omega[k], smoothed.sigma[k]);
+    }
+  }
+  return result;
+}
+
 ReplaySummary summarize(const std::vector<double>& reference,
                         const std::array<std::vector<double>, 3>& omega,
                         const std::array<std::vector<double>, 3>& sigma, double rate_hz) {
@@ -211,6 +250,12 @@ std::string format_summary(const ReplayResult& r, const std::string& file) {
                    kEstimatorNames[e], m.min_rms() * kRadToDeg, m.max_rms() * kRadToDeg,
                    m.run_rms() * kRadToDeg, m.sign_errors, 100.0 * m.coverage(), m.run_n);
   }
+  if (s.smoothed) {
+    const metrics::ErrorSums& m = *s.smoothed;
+    fmt::format_to(it, "{:<12} {:>9.3f} {:>9.3f} {:>9.3f} {:>6} {:>7.1f}% {:>8}\n", "smoothed",
+                   m.min_rms() * kRadToDeg, m.max_rms() * kRadToDeg, m.run_rms() * kRadToDeg,
+                   m.sign_errors, 100.0 * m.coverage(), m.run_n);
+  }
   return out;
 }
 
@@ -227,9 +272,10 @@ std::string format_summary_json(const ReplayResult& r, const std::string& file) 
   if (r.summary) {
     const ReplaySummary& s = *r.summary;
     ordered_json estimators = ordered_json::object();
-    for (std::size_t e = 0; e < 3; ++e) {
-      const metrics::ErrorSums& m = s.estimators[e];
-      estimators[std::string(kEstimatorNames[e])] = {
+    for (std::size_t e = 0; e < 4; ++e) {
+      if (e == 3 && !s.smoothed) break;
+      const metrics::ErrorSums& m = e < 3 ? s.estimators[e] : *s.smoothed;
+      estimators[e < 3 ? std::string(kEstimatorNames[e]) : "smoothed"] = {
           {"min_rate_rms_degps", number(m.min_rms() * kRadToDeg)},
           {"max_rate_rms_degps", number(m.max_rms() * kRadToDeg)},
           {"run_rms_degps", number(m.run_rms() * kRadToDeg)},

@@ -88,6 +88,7 @@ struct ReplaySummary {
   std::size_t turning_points = 0;
   std::size_t peaks = 0;
   std::array<metrics::ErrorSums, 3> estimators{};  ///< fused, centripetal, tangential
+  std::optional<metrics::ErrorSums> smoothed;      ///< with --smooth (smooth.hpp)
 };
 inline constexpr std::array<std::string_view, 3> kEstimatorNames = {"fused", "centripetal",
                                                                     "tangential"};
@@ -108,6 +109,14 @@ struct ReplayResult {
 /// Replays every remaining row of `reader`, calling `sink` for each.
 ReplayResult replay(RecordingReader& reader, const ReplayOverrides& overrides,
                     const std::function<void(const ReplayStep&)>& sink = {});
+
+/// The fixed-interval smoother (smooth.hpp) over a replay: the forward pass
+/// above, kept whole in memory, then the backward pass. `smoothed` and
+/// `smoothed_sigma` get one value per pair (NaN where there is none); with a
+/// reference, result.summary->smoothed gets its metrics.
+ReplayResult replay_smoothed(RecordingReader& reader, const ReplayOverrides& overrides,
+                             const std::function<void(const ReplayStep&, double smoothed,
+                                                      double smoothed_sigma)>& sink = {});
 
 /// The metrics of series sampled at `rate_hz` (exposed for tests).
 [[nodiscard]] ReplaySummary summarize(const std::vector<double>& reference,
