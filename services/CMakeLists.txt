@@ -29,7 +29,11 @@ target_compile_definitions(omegad PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")
 target_link_libraries(omegad PRIVATE omega_service CLI11::CLI11 omega_warnings)
 
 add_executable(omegactl omegactl/connection.cpp omegactl/view.cpp omegactl/main.cpp)
-target_sources(omegactl PRIVATE omegactl/calibrate.cpp)
+target_sources(omegactl PRIVATE omegactl/calibrate.cpp omegactl/plot.cpp)
+# omegactl plot runs this script: beside the binary in the build tree, in
+# share/omegad when installed (omegactl/plot.hpp says where it looks).
+configure_file(omegactl/omega_plot.py ${CMAKE_CURRENT_BINARY_DIR}/omega_plot.py COPYONLY)
+install(PROGRAMS omegactl/omega_plot.py DESTINATION share/omegad)
 target_sources(omegactl PRIVATE omegactl/record.cpp omegactl/replay.cpp omegactl/simulate.cpp)
 target_include_directories(omegactl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(omegactl PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")

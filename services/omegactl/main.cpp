@@ -12,6 +12,7 @@
 
 #include "omegactl/calibrate.hpp"
 #include "omegactl/connection.hpp"
+#include "omegactl/plot.hpp"
 #include "omegactl/record.hpp"
 #include "omegactl/replay.hpp"
 #include "omegactl/simulate.hpp"
@@ -182,6 +183,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   auto* version = app.add_subcommand("version", "omegactl's and omegad's versions");
   omega::ctl::CalibrateCommand calibrate(app);
+  omega::ctl::PlotCommand plot(app);
   omega::ctl::RecordCommand record(app);
   omega::ctl::ReplayCommand replay(app);
   omega::ctl::SimulateCommand simulate(app);
@@ -199,6 +201,7 @@ int main(int argc, char** argv) {
     if (replay.selected()) return replay.run();
     if (simulate.selected()) return simulate.run();
     if (calibrate.selected()) return calibrate.run(socket);
+    if (plot.selected()) return plot.run();
   } catch (const std::exception& error) {
     std::fprintf(stderr, "omegactl: %s\n", error.what());
     return 1;

@@ -21,4 +21,4 @@ function(omega_add_cli_test name)
 endfunction()
 
 omega_add_cli_test(calibrate_cli_test calibrate_solve_test.cpp calibrate_guided_test.cpp)
-#omega_add_cli_test(plot_cli_test plot_test.cpp)
+omega_add_cli_test(plot_cli_test plot_test.cpp)
