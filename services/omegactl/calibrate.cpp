@@ -747,6 +747,11 @@ bool reload_daemon(const std::string& socket, const json& status, const std::str
 }  // namespace
 
 int command_calibrate_guided(const std::string& socket, const GuidedOptions& options) {
+  // Ctrl-C must end the procedure even while it waits for Enter (omegactl's
+  // handler only sets a flag, and reads restart after it). Nothing is lost:
+  // the file is only ever replaced whole, at the end.
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
   const bool tty = isatty(STDOUT_FILENO) != 0;
   const json status = request_status(socket);
   CalibrationRecord record = record_for(status, options.procedure, options.identity);

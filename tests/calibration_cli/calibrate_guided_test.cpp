@@ -24,6 +24,7 @@ using test::LineClient;
 using test::read_file;
 using test::SimConfig;
 using test::TempDir;
+using ::testing::ContainsRegex;
 using ::testing::HasSubstr;
 
 /// Runs omegactl with stdin from `stdin_path`; returns the exit code (-1 on
@@ -148,7 +149,10 @@ TEST(CalibrateGuided, ClosedInputStopsWithoutWritingAnything) {
       {OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate", "relative", "-n", "20"},
       dir.file("enter.txt"), out, 30000);
   EXPECT_EQ(code, 1);
-  EXPECT_THAT(read_file(out), HasSubstr("input closed before pose 2 was taken; nothing written"));
+  // Pose 1, or pose 2 if the one take of pose 1 was refused (a busy machine
+  // can fault many pairs): either way the input ends first.
+  EXPECT_THAT(read_file(out),
+              ContainsRegex("input closed before pose [12] was taken; nothing written"));
   EXPECT_FALSE(std::filesystem::exists(calibration));
 }
 
