@@ -12,7 +12,8 @@ omega_add_gtest(calibrate_cli_unit_test
 target_include_directories(calibrate_cli_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/services)
 
 function(omega_add_cli_test name)
-  omega_add_gtest(${name} SOURCES ${ARGN}
+  # e2e: they run omegactl (and omegad) as child processes.
+  omega_add_gtest(${name} SOURCES ${ARGN} LABELS e2e
                   LIBS omega_core tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
   target_compile_definitions(${name} PRIVATE OMEGAD_BINARY="$<TARGET_FILE:omegad>"
