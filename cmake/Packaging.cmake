@@ -38,6 +38,7 @@ set(CPACK_STRIP_FILES ON)
 # when cross-building it needs to know which architecture's libraries to ask.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "systemd")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3, python3-matplotlib")  # omegactl plot
 # Left empty, CPack labels a cross-built package with the build machine's
 # architecture.
 if(CMAKE_CROSSCOMPILING)
