@@ -513,29 +513,11 @@ int command_calibrate_solve(const SolveOptions& options) {
 
 namespace {
 
-/// The next message of class `cls` on `connection` (an ERROR throws).
-json await_class(Connection& connection, std::string_view cls, int timeout_ms) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < deadline) {
-    const auto line = connection.read_line(100);
-    if (!line) continue;
-    json message = json::parse(*line, nullptr, false);
-    if (message.is_discarded() || !message.is_object()) continue;
-    const std::string got = message.value("class", "");
-    if (got == "ERROR") throw std::runtime_error("omegad: " + message.value("message", *line));
-    if (got == cls) return message;
-  }
-  throw std::runtime_error(
-      fmt::format("no {} from omegad on {} within {} ms; is it running? "
-                  "omegactl status",
-                  cls, connection.path(), timeout_ms));
-}
-
 json request_status(const std::string& socket) {
   Connection connection(socket);
   await_class(connection, "VERSION", 3000);
   connection.send_line(R"({"cmd":"status"})");
-  return await_class(connection, "STATUS", 3000);
+  return await_class(connection, "STATUS", 3000).message;
 }
 
 Vec3 json_vec(const json& v) {
@@ -652,7 +634,7 @@ class PoseSampler {
     // pose starts on pairs taken after its Enter.
     connection_.send_line(R"({"cmd":"unwatch"})");
     for (;;) {
-      const json reply = await_class(connection_, "WATCH", 3000);
+      const json reply = await_class(connection_, "WATCH", 3000).message;
       if (!reply.value("enable", true)) break;
     }
     return samples;

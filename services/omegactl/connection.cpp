@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 
@@ -99,6 +100,23 @@ std::optional<std::string> Connection::read_line(int timeout_ms) {
     if (n == 0) throw std::runtime_error(fmt::format("omegad closed the connection on {}", path_));
     buffer_.append(chunk, static_cast<std::size_t>(n));
   }
+}
+
+Reply await_class(Connection& connection, std::string_view cls, int timeout_ms,
+                  const volatile std::sig_atomic_t* stop) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < deadline && (stop == nullptr || *stop == 0)) {
+    auto line = connection.read_line(100);
+    if (!line) continue;
+    nlohmann::json message = nlohmann::json::parse(*line, nullptr, false);
+    if (message.is_discarded() || !message.is_object()) continue;
+    const std::string got = message.value("class", "");
+    if (got == "ERROR") throw std::runtime_error("omegad: " + message.value("message", *line));
+    if (got == cls) return {std::move(message), std::move(*line)};
+  }
+  throw std::runtime_error(
+      fmt::format("no {} from omegad on {} within {} ms; is it running? omegactl status", cls,
+                  connection.path(), timeout_ms));
 }
 
 }  // namespace omega::ctl

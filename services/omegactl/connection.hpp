@@ -2,9 +2,12 @@
 // send a request line, read reply lines.
 #pragma once
 
+#include <csignal>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace omega::ctl {
 
@@ -40,5 +43,18 @@ class Connection {
   int fd_ = -1;
   std::string buffer_;
 };
+
+/// A reply and the line it came in, for callers that pass it through.
+struct Reply {
+  nlohmann::json message;
+  std::string line;
+};
+
+/// Reads until a message of class `cls` arrives, skipping others; an ERROR
+/// from the daemon throws with its message. Throws, naming the class, the
+/// socket and the wait, after timeout_ms or once *stop (set by a signal
+/// handler) is non-zero.
+Reply await_class(Connection& connection, std::string_view cls, int timeout_ms,
+                  const volatile std::sig_atomic_t* stop = nullptr);
 
 }  // namespace omega::ctl

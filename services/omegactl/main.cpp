@@ -25,7 +25,9 @@
 namespace {
 
 using nlohmann::json;
+using omega::ctl::await_class;
 using omega::ctl::Connection;
+using omega::ctl::Reply;
 
 constexpr int kReplyTimeoutMs = 3000;
 constexpr double kRadToDeg = 57.29577951308232;
@@ -36,24 +38,11 @@ void on_stop_signal(int) {
   g_stop = 1;
 }
 
-/// Reads until a message of class `cls` (or an ERROR) arrives.
+/// The next `cls` message; with echo_raw its line is printed as it came.
 json await(Connection& connection, std::string_view cls, bool echo_raw = false) {
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::milliseconds(kReplyTimeoutMs);
-  while (std::chrono::steady_clock::now() < deadline && g_stop == 0) {
-    const auto line = connection.read_line(200);
-    if (!line) continue;
-    json message = json::parse(*line, nullptr, false);
-    if (message.is_discarded() || !message.is_object()) continue;
-    const std::string got = message.value("class", "");
-    if (got == "ERROR") throw std::runtime_error("omegad: " + message.value("message", *line));
-    if (got == cls) {
-      if (echo_raw) std::printf("%s\n", line->c_str());
-      return message;
-    }
-  }
-  throw std::runtime_error(
-      fmt::format("no {} from omegad on {} within {} ms", cls, connection.path(), kReplyTimeoutMs));
+  Reply reply = await_class(connection, cls, kReplyTimeoutMs, &g_stop);
+  if (echo_raw) std::printf("%s\n", reply.line.c_str());
+  return std::move(reply.message);
 }
 
 int command_status(const std::string& socket, bool raw) {

@@ -26,22 +26,6 @@ void on_record_stop(int) {
   g_record_stop = 1;
 }
 
-json await_class(Connection& connection, std::string_view cls) {
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::milliseconds(kReplyTimeoutMs);
-  while (std::chrono::steady_clock::now() < deadline && g_record_stop == 0) {
-    const auto line = connection.read_line(200);
-    if (!line) continue;
-    json message = json::parse(*line, nullptr, false);
-    if (message.is_discarded() || !message.is_object()) continue;
-    const std::string got = message.value("class", "");
-    if (got == "ERROR") throw std::runtime_error("omegad: " + message.value("message", *line));
-    if (got == cls) return message;
-  }
-  throw std::runtime_error(
-      fmt::format("no {} from omegad on {} within {} ms", cls, connection.path(), kReplyTimeoutMs));
-}
-
 /// The header: the pipeline's settings as the daemon builds them from its
 /// configuration (services/omegad/daemon.cpp), checked against what STATUS says.
 recording::RecordingHeader header_for(const service::Config& config, const json& status,
@@ -210,9 +194,9 @@ int RecordCommand::run(const std::string& socket) {
   const service::Config& config = *loaded.config;
 
   Connection connection(socket);
-  const json version = await_class(connection, "VERSION");
+  const json version = await_class(connection, "VERSION", kReplyTimeoutMs, &g_record_stop).message;
   connection.send_line(R"({"cmd":"status"})");
-  const json status = await_class(connection, "STATUS");
+  const json status = await_class(connection, "STATUS", kReplyTimeoutMs, &g_record_stop).message;
   const bool hardware_synchronous =
       status.value("trigger", json::object()).value("hardware_synchronous", false);
   const recording::RecordingHeader header =
