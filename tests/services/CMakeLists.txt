@@ -18,6 +18,11 @@ function(omega_add_binary_test name source)
 endfunction()
 
 omega_add_binary_test(omegad_e2e_test daemon_e2e_test.cpp)
+# GCC 12 at -O1 with the sanitizers calls std::regex's own internals
+# maybe-uninitialized, a known false positive of that warning there.
+if(OMEGA_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(omegad_e2e_test PRIVATE -Wno-maybe-uninitialized)
+endif()
 omega_add_binary_test(omegad_lifecycle_test daemon_lifecycle_test.cpp)
 
 # The Python client, against the real daemon. Without python3 the test is
