@@ -17,9 +17,9 @@ struct SensorRead {
 
 enum class SensorReadStatus : std::uint8_t {
   kOk,
-  kFailed,      ///< the transfer failed; counted by the sensor
-  kNotReady,    ///< the sensor is being reset or reconfigured; no data this cycle
-  kRecovered,   ///< read OK, first one after a reset/reconfigure
+  kFailed,     ///< the transfer failed; counted by the sensor
+  kNotReady,   ///< the sensor is being reset or reconfigured; no data this cycle
+  kRecovered,  ///< read OK, first one after a reset/reconfigure
 };
 
 class Sensor {

@@ -13,10 +13,10 @@ namespace omega {
 
 enum class I2cStatus : std::uint8_t {
   kOk,
-  kNack,         ///< no acknowledge (ENXIO, EREMOTEIO): address or register not acknowledged
-  kTimeout,      ///< the adapter timed out or the bus is stuck (ETIMEDOUT, EAGAIN)
-  kBusError,     ///< arbitration lost, I/O error, or any other adapter failure (EIO, EPROTO...)
-  kUnsupported,  ///< the adapter lacks this kind of transfer
+  kNack,             ///< no acknowledge (ENXIO, EREMOTEIO): address or register not acknowledged
+  kTimeout,          ///< the adapter timed out or the bus is stuck (ETIMEDOUT, EAGAIN)
+  kBusError,         ///< arbitration lost, I/O error, or any other adapter failure (EIO, EPROTO...)
+  kUnsupported,      ///< the adapter lacks this kind of transfer
   kInvalidArgument,  ///< a length or address outside what the call allows
 };
 
@@ -28,8 +28,10 @@ inline constexpr std::size_t kI2cMaxBlock = 32;
 class I2cBus {
  public:
   virtual ~I2cBus() = default;
-  virtual I2cStatus write_byte(std::uint8_t address, std::uint8_t reg, std::uint8_t value) noexcept = 0;
-  virtual I2cStatus read_byte(std::uint8_t address, std::uint8_t reg, std::uint8_t& value) noexcept = 0;
+  virtual I2cStatus write_byte(std::uint8_t address, std::uint8_t reg,
+                               std::uint8_t value) noexcept = 0;
+  virtual I2cStatus read_byte(std::uint8_t address, std::uint8_t reg,
+                              std::uint8_t& value) noexcept = 0;
   /// Reads out.size() (1..kI2cMaxBlock) consecutive registers starting at reg.
   virtual I2cStatus read_block(std::uint8_t address, std::uint8_t reg,
                                std::span<std::uint8_t> out) noexcept = 0;

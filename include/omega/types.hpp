@@ -43,18 +43,19 @@ struct ImuSample {
 /// Flags carried by a SamplePair from acquisition into the pipeline.
 enum PairFlag : std::uint32_t {
   kPairHardwareSync = 1u << 0,  ///< both chips were strobed by one hardware trigger
-  kPairTagMismatch = 1u << 1,   ///< the FSYNC tags disagree, or one is missing on a synchronous trigger
+  kPairTagMismatch =
+      1u << 1,  ///< the FSYNC tags disagree, or one is missing on a synchronous trigger
   kPairAfterMissedTick = 1u << 2,
-  kPairOverrun = 1u << 3,       ///< the reads did not finish before the next tick
-  kPairSensorFault = 1u << 4,   ///< at least one read failed; values are not valid
+  kPairOverrun = 1u << 3,          ///< the reads did not finish before the next tick
+  kPairSensorFault = 1u << 4,      ///< at least one read failed; values are not valid
   kPairSensorRecovered = 1u << 5,  ///< first pair after a sensor was reset and reconfigured
 };
 
 /// Both sensors' readings for one trigger tick.
 struct SamplePair {
   std::uint64_t seq = 0;
-  MonoNs tick_ns = 0;                   ///< the trigger tick
-  std::array<MonoNs, 2> read_done_ns{};  ///< completion time of each sensor's block read
+  MonoNs tick_ns = 0;                       ///< the trigger tick
+  std::array<MonoNs, 2> read_done_ns{};     ///< completion time of each sensor's block read
   std::array<std::uint8_t, 2> fsync_tag{};  ///< latched FSYNC bit of each chip (0/1)
   std::array<RawImu, 2> raw{};
   std::array<ImuSample, 2> imu{};

@@ -70,7 +70,9 @@ std::string_view to_string(GyroRange range) {
   return "?";
 }
 
-double temperature_from_raw(std::int16_t raw) { return raw / 340.0 + 36.53; }
+double temperature_from_raw(std::int16_t raw) {
+  return raw / 340.0 + 36.53;
+}
 
 namespace {
 bool at_limit(std::int16_t count) {

@@ -57,7 +57,8 @@ namespace {
 
 TEST(Units, QuantizeRoundsAndSaturates) {
   ImuSample analog;
-  analog.accel_mps2 = Vec3(kStandardGravity, -3.0 * kStandardGravity, 0.4 / 16384 * kStandardGravity);
+  analog.accel_mps2 =
+      Vec3(kStandardGravity, -3.0 * kStandardGravity, 0.4 / 16384 * kStandardGravity);
   analog.gyro_radps = Vec3(kDegToRad, 0, 0);
   analog.temperature_c = 26.53;
   const RawImu raw = quantize(analog, AccelRange::k2g, GyroRange::k250dps);
