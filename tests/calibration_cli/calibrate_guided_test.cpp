@@ -27,34 +27,13 @@ using test::TempDir;
 using ::testing::ContainsRegex;
 using ::testing::HasSubstr;
 
-/// Runs omegactl with stdin from `stdin_path`; returns the exit code (-1 on
-/// a time-out or a signal).
+/// Runs omegactl with stdin from `stdin_path`, stdout and stderr into
+/// `out_path`; returns the exit code (-1 on a time-out or a signal).
 int run_with_stdin(const std::vector<std::string>& argv, const std::string& stdin_path,
                    const std::string& out_path, int timeout_ms) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 0, stdin_path.c_str(), O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) return -1;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  int raw = 0;
-  while (waitpid(pid, &raw, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &raw, 0);
-      return -1;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  const test::ExitStatus status =
+      test::run_program(argv, out_path, out_path, timeout_ms, stdin_path);
+  return status.exited ? status.code : -1;
 }
 
 TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsIt) {

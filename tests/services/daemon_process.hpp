@@ -88,22 +88,33 @@ struct ExitStatus {
   int signal = 0;
 };
 
-/// Runs a program to completion, capturing stdout and stderr into files.
+/// Runs a program to completion, capturing stdout and stderr into files (one
+/// file, in order, when the paths are equal), with stdin from `stdin_path`
+/// when one is given.
 inline ExitStatus run_program(const std::vector<std::string>& argv, const std::string& out_path,
-                              const std::string& err_path, int timeout_ms = 20000) {
+                              const std::string& err_path, int timeout_ms = 20000,
+                              const std::string& stdin_path = "") {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
+  if (!stdin_path.empty()) {
+    posix_spawn_file_actions_addopen(&actions, 0, stdin_path.c_str(), O_RDONLY, 0);
+  }
   posix_spawn_file_actions_addopen(&actions, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
                                    0644);
-  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
+  if (err_path == out_path) {
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
+  }
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   pid_t pid = 0;
   ExitStatus status;
-  if (posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ) != 0) return status;
+  const int spawned = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return status;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   int raw = 0;
   while (waitpid(pid, &raw, WNOHANG) == 0) {
