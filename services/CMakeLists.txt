@@ -16,11 +16,12 @@ target_sources(omega_service PRIVATE
   omegad/notifier.cpp
   omegad/protocol.cpp
   omegad/realtime.cpp
+  omegad/recorder.cpp
   omegad/rig.cpp
   omegad/sampler.cpp
   omegad/server.cpp)
 target_link_libraries(omega_service
-  PUBLIC omega_core omega_drivers tomlplusplus::tomlplusplus spdlog::spdlog
+  PUBLIC omega_core omega_drivers omega_recording tomlplusplus::tomlplusplus spdlog::spdlog
          nlohmann_json::nlohmann_json PkgConfig::SYSTEMD Threads::Threads
   PRIVATE omega_warnings)
 

@@ -12,6 +12,7 @@
 #include "omegactl/connection.hpp"
 #include "omegad/calibration_file.hpp"
 #include "omegad/config.hpp"
+#include "omegad/recorder.hpp"
 #include "omegad/rig.hpp"
 #include "recording/writer.hpp"
 
@@ -53,27 +54,12 @@ recording::RecordingHeader header_for(const service::Config& config, const json&
     mismatch("sensors.source", source, std::string(service::to_string(config.sensors.source)));
   }
 
-  recording::RecordingHeader h;
-  h.created_utc = recording::current_utc();
-  h.source = fmt::format("omegad {} on {}, configuration {}", version, socket, config_file);
-  h.simulated = config.sensors.source == service::SensorSource::kSimulated;
-  h.sample_rate_hz = config.sampling.rate_hz;
-  h.accel_range = config.sensors.accel_range;
-  h.gyro_range = config.sensors.gyro_range;
-  h.filter_order = config.filter.order;
-  h.filter_cutoff_hz = config.filter.cutoff_hz;
-  h.estimator_kind = std::string(service::to_string(config.estimator.kind));
-  h.baseline_m = config.estimator.baseline_m;
-  h.sign_axis = config.estimator.sign_axis;
-  h.accel_noise_bandwidth_hz = service::accel_noise_bandwidth_hz(config.sensors);
-  h.reference = reference;
-  if (status.contains("simulation")) h.extra["simulation"] = status["simulation"].dump();
-
   const json calibration = status.value("calibration", json::object());
-  h.calibration_applied = calibration.value("applied", false);
-  if (h.calibration_applied) {
+  service::CalibrationIdentity identity;
+  std::optional<CalibrationSet> set;
+  if (calibration.value("applied", false)) {
     const std::string file = calibration.value("file", "");
-    const service::CalibrationLoad load = service::load_calibration_file(file, config);
+    service::CalibrationLoad load = service::load_calibration_file(file, config);
     if (!load.set) {
       throw std::runtime_error(fmt::format(
           "the daemon uses the calibration {}, which cannot be read here: {}", file, load.error));
@@ -85,13 +71,14 @@ recording::RecordingHeader header_for(const service::Config& config, const json&
           "the daemon (systemctl reload omegad) or restore the file, then record",
           file, load.identity.digest, digest));
     }
-    h.calibration = *load.set;
-    h.calibration_file = file;
-    h.calibration_method = load.identity.method;
-    h.calibration_created_utc = load.identity.created_utc;
-    h.calibration_identity = load.identity.identity;
-    h.calibration_digest = digest;
+    identity = load.identity;
+    set = *load.set;
   }
+  recording::RecordingHeader h = service::recording_header(
+      config, identity, set ? &*set : nullptr,
+      fmt::format("omegad {} on {}, configuration {}", version, socket, config_file), reference);
+  // The daemon's own view of the simulation, as STATUS gave it.
+  if (status.contains("simulation")) h.extra["simulation"] = status["simulation"].dump();
   return h;
 }
 

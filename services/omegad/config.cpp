@@ -361,6 +361,16 @@ void read_calibration(const toml::table* t, CalibrationFileConfig& c, Errors& e)
   r.boolean("required", c.required);
 }
 
+void read_record(const toml::table* t, RecordConfig& c, Errors& e) {
+  TableReader r(t, "record", e);
+  r.string("file", c.file);
+  r.choice("reference", c.reference,
+           {{"auto", RecordReference::kAuto},
+            {"none", RecordReference::kNone},
+            {"gyro1", RecordReference::kGyro1},
+            {"truth", RecordReference::kTruth}});
+}
+
 void read_realtime(const toml::table* t, RealtimeConfig& c, Errors& e) {
   TableReader r(t, "realtime", e);
   r.boolean("sched_fifo", c.sched_fifo);
@@ -502,6 +512,12 @@ void cross_check(const toml::table& root, const Config& c, Errors& e) {
                     "socket address); choose a shorter path",
                     c.server.socket.size(), kMaxSocketPath));
   }
+  if (c.record.reference == RecordReference::kTruth &&
+      c.sensors.source != SensorSource::kSimulated) {
+    add("record", "reference",
+        "\"truth\" given with sensors.source = \"hardware\"; allowed: \"auto\", \"none\" or "
+        "\"gyro1\": only simulated sensors have a truth");
+  }
   if (c.calibration.required && c.calibration.file.empty()) {
     add("calibration", "required", "true given with no calibration.file; allowed: set file too");
   }
@@ -540,6 +556,7 @@ ConfigResult parse_config(std::string_view text, const std::string& name) {
     read_filter(table("filter"), config.filter, errors);
     read_estimator(table("estimator"), config.estimator, errors);
     read_calibration(table("calibration"), config.calibration, errors);
+    read_record(table("record"), config.record, errors);
     read_realtime(table("realtime"), config.realtime, errors);
     read_server(table("server"), config.server, errors);
     read_log(table("log"), config.log, errors);
@@ -594,6 +611,15 @@ std::string_view to_string(SimErrors errors) noexcept {
     case SimErrors::kNoise: return "noise";
     case SimErrors::kNone: return "none";
     case SimErrors::kUncalibrated: return "uncalibrated";
+  }
+  return "?";
+}
+std::string_view to_string(RecordReference reference) noexcept {
+  switch (reference) {
+    case RecordReference::kAuto: return "auto";
+    case RecordReference::kNone: return "none";
+    case RecordReference::kGyro1: return "gyro1";
+    case RecordReference::kTruth: return "truth";
   }
   return "?";
 }

@@ -89,6 +89,25 @@ struct CalibrationFileConfig {
   bool required = false;  ///< a missing file stops start-up instead of a warning
 };
 
+/// Where a recording's ref_omega column comes from (docs/recording.md).
+enum class RecordReference : std::uint8_t {
+  kAuto,   ///< the simulator's truth when simulated, none on hardware
+  kNone,   ///< no ref_omega column
+  kGyro1,  ///< sensor 1's gyro about estimator.sign_axis
+  kTruth,  ///< the simulator's truth (simulated sensors only)
+};
+
+/// The daemon's own recording of every pair, for unattended runs
+/// (docs/recording.md). Written by its own thread from the Publisher, so the
+/// sampling loop never waits for the disk.
+struct RecordConfig {
+  /// Empty: no recording. strftime conversions (e.g. %Y%m%d-%H%M%S) are
+  /// expanded with the start time in UTC; an existing file is never
+  /// overwritten: "-2", "-3", ... is added before the extension instead.
+  std::string file;
+  RecordReference reference = RecordReference::kAuto;
+};
+
 struct RealtimeConfig {
   bool sched_fifo = true;
   int priority = 40;  ///< SCHED_FIFO 1..99
@@ -150,6 +169,7 @@ struct Config {
   FilterConfig filter;
   EstimatorConfig estimator;
   CalibrationFileConfig calibration;
+  RecordConfig record;
   RealtimeConfig realtime;
   ServerConfig server;
   LogConfig log;
@@ -184,5 +204,6 @@ std::string_view to_string(TriggerKind kind) noexcept;
 std::string_view to_string(EstimatorKind kind) noexcept;
 std::string_view to_string(ClockSourceKind kind) noexcept;
 std::string_view to_string(SimErrors errors) noexcept;
+std::string_view to_string(RecordReference reference) noexcept;
 
 }  // namespace omega::service

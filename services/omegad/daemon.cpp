@@ -16,6 +16,7 @@
 #include "omegad/logging.hpp"
 #include "omegad/protocol.hpp"
 #include "omegad/publisher.hpp"
+#include "omegad/recorder.hpp"
 #include "omegad/rig.hpp"
 #include "omegad/sampler.hpp"
 #include "omegad/server.hpp"
@@ -84,6 +85,7 @@ class Daemon {
   std::unique_ptr<Publisher> publisher_ = std::make_unique<Publisher>();
   std::unique_ptr<SensorRig> rig_;
   std::unique_ptr<Sampler> sampler_;
+  std::unique_ptr<Recorder> recorder_;  ///< null without [record] file
   std::unique_ptr<Server> server_;
   int signal_fd_ = -1;
   RealtimeOutcome realtime_;
@@ -142,6 +144,13 @@ int Daemon::run() {
   log_->info("stopping");
   notifier_.stopping();
   sampler_->stop();
+  if (recorder_) {
+    recorder_->stop();  // after the sampler: every pair it published is written
+    const RecorderStatus r = recorder_->status();
+    log_->info("recording: {} pairs in {} ({}), {} lost", r.rows,
+               r.files == 1 ? r.file : fmt::format("{} files, the last {}", r.files, r.file),
+               r.error.empty() ? "complete" : "stopped early: " + r.error, r.lost);
+  }
   rig_->put_to_sleep();
   const std::uint64_t pairs = sampler_->progress();
   sampler_.reset();
@@ -182,6 +191,20 @@ bool Daemon::start_up() {
   } catch (const std::invalid_argument& error) {
     log_->critical("pipeline: {}", error.what());
     return false;
+  }
+
+  if (!config_.record.file.empty()) {
+    try {
+      recorder_ = std::make_unique<Recorder>(config_, *publisher_, options_.release, calibration_,
+                                             calibration_.applied ? &calibration : nullptr, log_);
+    } catch (const recording::RecordingError& error) {
+      log_->critical(
+          "[record] file: {} (the service's writable places are /var/lib/omegad and "
+          "/run/omegad)",
+          error.what());
+      return false;
+    }
+    recorder_->start();
   }
 
   lock_memory(config_.realtime, realtime_);
@@ -267,6 +290,7 @@ void Daemon::reload_calibration() {
       wanted_ =
           std::make_unique<CalibrationUpdate>(CalibrationUpdate{*load.set, true, ++generation_});
       wanted_identity_ = load.identity;
+      if (recorder_) recorder_->calibration_posted(generation_, load.identity, *load.set);
       last_reload_.ok = true;
       last_reload_.message =
           fmt::format("loaded {} ({}, created {}, digest {})", load.identity.file,
@@ -471,18 +495,21 @@ ordered_json Daemon::status_json() const {
         {"ok", last_reload_.ok}, {"message", last_reload_.message}, {"time", last_reload_.time}};
   }
   s["calibration"] = calibration;
+  if (recorder_) {
+    const RecorderStatus r = recorder_->status();
+    s["record"] = {{"active", r.active},
+                   {"file", r.file},
+                   {"files", r.files},
+                   {"rows", r.rows},
+                   {"lost", r.lost}};
+    if (!r.error.empty()) s["record"]["error"] = r.error;
+  }
   s["realtime"] = {{"sched_fifo", realtime_.sched_fifo},
                    {"pinned", realtime_.pinned},
                    {"memory_locked", realtime_.memory_locked}};
   if (!realtime_.problems.empty()) s["realtime"]["problems"] = realtime_.problems;
   if (rig_->simulated()) {
-    const SimulationConfig& sim = config_.simulation;
-    s["simulation"] = {{"profile", sim.profile},
-                       {"release_deg", sim.release_deg},
-                       {"rerelease_period_s", sim.rerelease_period_s},
-                       {"sensor1_radius_m", sim.sensor1_radius_m},
-                       {"sensor_errors", to_string(sim.sensor_errors)},
-                       {"seed", sim.seed}};
+    s["simulation"] = simulation_status(config_.simulation);
   }
   return s;
 }

@@ -226,6 +226,15 @@ void close_message(fmt::memory_buffer& out, std::uint64_t dropped) {
   out.push_back('\n');
 }
 
+nlohmann::ordered_json simulation_status(const SimulationConfig& sim) {
+  return {{"profile", sim.profile},
+          {"release_deg", sim.release_deg},
+          {"rerelease_period_s", sim.rerelease_period_s},
+          {"sensor1_radius_m", sim.sensor1_radius_m},
+          {"sensor_errors", to_string(sim.sensor_errors)},
+          {"seed", sim.seed}};
+}
+
 std::string encode_version(std::string_view release) {
   return fmt::format("{{\"class\":\"VERSION\",\"release\":\"{}\",\"proto\":{}}}\n", release,
                      kProtocolVersion);

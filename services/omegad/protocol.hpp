@@ -10,10 +10,12 @@
 #include <fmt/format.h>
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
 
+#include "omegad/config.hpp"
 #include "omegad/sample.hpp"
 
 namespace omega::service {
@@ -56,6 +58,8 @@ void encode_omega_open(const PublishedSample& sample, std::int64_t realtime_offs
 void close_message(fmt::memory_buffer& out, std::uint64_t dropped);
 
 std::string encode_version(std::string_view release);
+/// STATUS's "simulation" object (also kept in a simulated recording's header).
+nlohmann::ordered_json simulation_status(const SimulationConfig& sim);
 std::string encode_error(std::string_view message);
 
 }  // namespace omega::service

@@ -52,10 +52,17 @@ struct PublishedSample {
   std::array<double, 2> temperature_c{kMissing, kMissing};
   std::array<MonoNs, 2> read_done_ns{};
   std::array<std::array<std::int16_t, 8>, 2> counts{};  ///< accel xyz, temp, gyro xyz, (pad)
-  // The simulator's truth at the tick, when simulated.
+  // The simulator's truth for the estimate (one filter delay back), when simulated.
   double truth_omega = kMissing;
   double truth_alpha = kMissing;
+  /// The simulator's rate when the pair's samples were taken: a recording's ref_omega.
+  double truth_sample_omega = kMissing;
   std::uint32_t flags = 0;  ///< SampleFlag bits
+  /// The pair's own PairFlag bits and the calibration it was estimated with
+  /// (CalibrationUpdate::generation, 0 at start-up): what the Recorder needs
+  /// to write the pair exactly as the pipeline saw it.
+  std::uint32_t pair_flags = 0;
+  std::uint32_t calibration_generation = 0;
   std::array<std::uint8_t, 2> fsync{};
   bool raw_valid = false;
   std::uint8_t pad_ = 0;

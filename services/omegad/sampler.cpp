@@ -94,6 +94,7 @@ void Sampler::run() {
       // Validated by the server thread before it was posted, so this cannot refuse.
       pipeline_.set_calibration(update->set);
       calibrated_ = update->calibrated;
+      generation_ = update->generation;
       applied_generation_.store(update->generation, std::memory_order_release);
       done_.store(update, std::memory_order_release);
     }
@@ -152,6 +153,9 @@ void Sampler::publish(const PipelineOutput& out, const SamplePair& pair) {
     s.truth_omega = truth.omega;
     s.truth_alpha = truth.alpha;
   }
+  if (rig_.truth(out.t_ns + rig_.sample_offset_ns(), truth)) s.truth_sample_omega = truth.omega;
+  s.pair_flags = pair.flags;
+  s.calibration_generation = static_cast<std::uint32_t>(generation_);
 
   std::uint32_t flags = 0;
   const std::uint32_t pf = pair.flags;

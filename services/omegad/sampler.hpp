@@ -105,8 +105,9 @@ class Sampler {
   std::atomic<CalibrationUpdate*> pending_{nullptr};
   std::atomic<CalibrationUpdate*> done_{nullptr};
   std::atomic<std::uint64_t> applied_generation_{0};
-  bool in_flight_ = false;   ///< server thread only
-  bool calibrated_ = false;  ///< sampling thread only
+  bool in_flight_ = false;        ///< server thread only
+  bool calibrated_ = false;       ///< sampling thread only
+  std::uint64_t generation_ = 0;  ///< sampling thread only: the calibration in effect
 
   RealtimeOutcome realtime_;
   std::atomic<bool> started_{false};

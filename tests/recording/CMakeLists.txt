@@ -6,7 +6,7 @@ omega_add_gtest(recording_test
 
 # omegactl record against the real daemon: the test knows where the build put them.
 omega_add_gtest(recording_e2e_test
-  SOURCES record_e2e_test.cpp
+  SOURCES record_e2e_test.cpp daemon_record_e2e_test.cpp
   LIBS omega_recording omega_core tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt
   LABELS e2e)
 target_compile_definitions(recording_e2e_test PRIVATE OMEGAD_BINARY="$<TARGET_FILE:omegad>"

@@ -4,7 +4,8 @@
 # omegad_e2e_test, omegad_lifecycle_test: the real binaries on simulated
 # sensors in a temporary directory.
 omega_add_gtest(omegad_unit_test
-  SOURCES config_test.cpp protocol_test.cpp sampler_test.cpp seqlock_test.cpp server_test.cpp
+  SOURCES config_test.cpp protocol_test.cpp recorder_test.cpp sampler_test.cpp seqlock_test.cpp
+          server_test.cpp
   LIBS omega_service omega_test_allocation_counter)
 
 # Tests that run the real binaries: they know where the build put them.

@@ -199,6 +199,21 @@ TEST(Config, GpioInCannotBeSimulated) {
                                "\"simulated\""));
 }
 
+TEST(Config, RecordIsOffByDefaultAndTruthNeedsSimulatedSensors) {
+  const Config defaults = *parse_config("", "empty.toml").config;
+  EXPECT_TRUE(defaults.record.file.empty());
+  EXPECT_EQ(defaults.record.reference, RecordReference::kAuto);
+  const ConfigResult on = parse_config(
+      "[record]\nfile = \"/var/lib/omegad/run-%Y%m%d.csv\"\nreference = \"gyro1\"\n", "r.toml");
+  ASSERT_TRUE(on.config.has_value());
+  EXPECT_EQ(on.config->record.file, "/var/lib/omegad/run-%Y%m%d.csv");
+  EXPECT_EQ(on.config->record.reference, RecordReference::kGyro1);
+  EXPECT_THAT(only_error(parse_config("[record]\nreference = \"truth\"\n", "t.toml")),
+              HasSubstr("record.reference: \"truth\" given with sensors.source = \"hardware\""));
+  EXPECT_THAT(only_error(parse_config("[record]\nreference = \"gyro\"\n", "t.toml")),
+              HasSubstr("allowed: one of \"auto\", \"none\", \"gyro1\", \"truth\""));
+}
+
 TEST(Config, EveryErrorIsReportedInFileOrder) {
   const ConfigResult result =
       parse_config("[filter]\norder = 0\n[server]\nmax_clients = 0\nbogus = 1\n", "m.toml");

@@ -1,0 +1,185 @@
+// The daemon's own recording ([record] file) on simulated sensors: every pair
+// from the very first is on the disk after SIGTERM, and replaying the file
+// reproduces every value the daemon published, bit for bit, with no warm-up
+// to skip (the replay starts on the same pair as the live pipeline). A
+// calibration reload starts a second file whose header holds the new
+// calibration; a path the daemon cannot create stops start-up with the reason.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "../services/daemon_process.hpp"
+#include "omega/calibration_record.hpp"
+#include "recording/reader.hpp"
+#include "recording/replay.hpp"
+
+namespace omega::recording {
+namespace {
+
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+double field(const json& m, const char* name) {
+  return m.contains(name) ? m[name].get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+bool same_bits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
+
+/// "stopped after N pairs" from the daemon's last log line.
+std::uint64_t pairs_at_stop(const std::string& log) {
+  const std::string marker = "stopped after ";
+  const std::size_t at = log.rfind(marker);
+  if (at == std::string::npos) return 0;
+  return std::strtoull(log.c_str() + at + marker.size(), nullptr, 10);
+}
+
+std::string calibration_text(double accel_offset, const std::string& identity) {
+  CalibrationRecord record;
+  record.method = CalibrationMethod::kRelative;
+  record.created_utc = std::chrono::sys_days{std::chrono::year{2024} / 5 / 1};
+  record.configuration.identity = identity;
+  record.configuration.accel_range = AccelRange::k4g;
+  record.configuration.gyro_range = GyroRange::k500dps;
+  record.configuration.baseline_m = Vec3(0.533, 0.0, 0.0);
+  record.set.accel[1].offset = Vec3(accel_offset, 0.0, 0.0);
+  return write_calibration_toml(record);
+}
+
+TEST(DaemonRecord, EveryPairFromTheFirstReplaysToThePublishedValuesBitForBit) {
+  test::TempDir dir;
+  test::DaemonProcess daemon(
+      dir, test::SimConfig().set("record", "file", dir.file("run-%Y.csv")).text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  test::LineClient watcher(daemon.socket());
+  ASSERT_TRUE(watcher.connected());
+  ASSERT_FALSE(watcher.request(R"({"cmd":"watch"})", "WATCH").is_null());
+  std::map<std::uint64_t, json> published;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  while (std::chrono::steady_clock::now() < until) {
+    const json m = watcher.read_json(500);
+    if (m.is_object() && m.value("class", "") == "OMEGA")
+      published[m["seq"].get<std::uint64_t>()] = m;
+  }
+  test::LineClient control(daemon.socket());
+  const json record = control.request(R"({"cmd":"status"})", "STATUS")["record"];
+  ASSERT_TRUE(record.is_object()) << "STATUS must report the recording";
+  EXPECT_EQ(record["active"], true);
+  EXPECT_EQ(record["files"], 1);
+  EXPECT_EQ(record["lost"], 0);
+  const std::string file = record["file"].get<std::string>();
+  const std::string year = std::to_string(
+      static_cast<int>(std::chrono::year_month_day(
+                           std::chrono::floor<std::chrono::days>(std::chrono::system_clock::now()))
+                           .year()));
+  EXPECT_EQ(file, dir.file("run-" + year + ".csv")) << "the strftime conversion must be expanded";
+  const test::ExitStatus stopped = daemon.terminate();
+  ASSERT_EQ(stopped.code, 0) << daemon.log();
+  const std::uint64_t pairs = pairs_at_stop(daemon.log());
+  ASSERT_GT(pairs, 400u) << daemon.log();
+
+  RecordingReader reader(file);
+  EXPECT_TRUE(reader.header().simulated);
+  EXPECT_TRUE(reader.has_reference()) << "a simulated daemon records its truth by default";
+  EXPECT_FALSE(reader.header().calibration_applied);
+  std::size_t rows = 0;
+  std::size_t compared = 0;
+  std::size_t with_omega = 0;
+  std::uint64_t expected_seq = 0;
+  bool first = true;
+  replay(reader, {}, [&](const ReplayStep& step) {
+    const PublishedValues& v = step.values;
+    if (first) {
+      expected_seq = v.seq;
+      first = false;
+    }
+    EXPECT_EQ(v.seq, expected_seq) << "no pair may be missing from the file";
+    ++expected_seq;
+    ++rows;
+    EXPECT_EQ(step.output.pipeline_flags & kPipelineRestarted, rows == 1 ? kPipelineRestarted : 0u)
+        << "seq " << v.seq;
+    const auto it = published.find(v.seq);
+    if (it == published.end()) return;
+    const json& m = it->second;
+    EXPECT_EQ(m["t_mono_ns"].get<MonoNs>(), v.t_mono_ns);
+    EXPECT_TRUE(same_bits(field(m, "omega"), v.omega)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "sigma"), v.sigma)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "omega_c"), v.omega_c)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "omega_t"), v.omega_t)) << "seq " << v.seq;
+    EXPECT_TRUE(same_bits(field(m, "alpha"), v.alpha)) << "seq " << v.seq;
+    json flags = json::array();
+    for (int bit = 0; bit < kPublishedFlagCount; ++bit) {
+      if ((v.flags & (1u << bit)) != 0) flags.push_back(std::string(published_flag_name(bit)));
+    }
+    EXPECT_EQ(m["flags"], flags) << "seq " << v.seq;
+    ++compared;
+    if (std::isfinite(v.omega)) ++with_omega;
+  });
+  EXPECT_EQ(rows, pairs) << "every pair the daemon estimated is in the file";
+  EXPECT_LE(expected_seq - rows, 1u) << "the file starts at the daemon's first pair";
+  EXPECT_GE(compared, 400u) << "3 s of watched pairs at 200 Hz";
+  EXPECT_GE(with_omega, 400u);
+  EXPECT_THAT(daemon.log(), HasSubstr("recording: " + std::to_string(pairs) + " pairs in " + file));
+}
+
+TEST(DaemonRecord, ACalibrationReloadStartsANewFileWithTheNewCalibration) {
+  test::TempDir dir;
+  const std::string calibration = dir.file("calibration.toml");
+  test::write_file(calibration, calibration_text(0.0, "rig A"));
+  test::DaemonProcess daemon(dir, test::SimConfig()
+                                      .set("record", "file", dir.file("run.csv"))
+                                      .set("calibration", "file", calibration)
+                                      .text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  test::write_file(calibration, calibration_text(0.002, "rig A, recalibrated"));
+  daemon.signal(SIGHUP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  test::LineClient control(daemon.socket());
+  const json status = control.request(R"({"cmd":"status"})", "STATUS");
+  EXPECT_EQ(status["record"]["files"], 2);
+  EXPECT_EQ(status["record"]["file"], dir.file("run-2.csv"));
+  const std::string digest = status["calibration"]["digest"].get<std::string>();
+  ASSERT_EQ(daemon.terminate().code, 0) << daemon.log();
+  const std::uint64_t pairs = pairs_at_stop(daemon.log());
+
+  RecordingReader before(dir.file("run.csv"));
+  RecordingReader after(dir.file("run-2.csv"));
+  EXPECT_EQ(before.header().calibration_identity, "rig A");
+  EXPECT_EQ(after.header().calibration_identity, "rig A, recalibrated");
+  EXPECT_EQ(after.header().calibration_digest, digest);
+  EXPECT_NE(before.header().calibration_digest, digest);
+  EXPECT_DOUBLE_EQ(after.header().calibration.accel[1].offset.x(), 0.002);
+  std::vector<std::uint64_t> seqs;
+  for (RecordingReader* reader : {&before, &after}) {
+    RecordedPair row;
+    while (reader->next(row)) seqs.push_back(row.pair.seq);
+  }
+  ASSERT_EQ(seqs.size(), pairs) << "the two files hold every pair between them";
+  for (std::size_t i = 1; i < seqs.size(); ++i) {
+    ASSERT_EQ(seqs[i], seqs[i - 1] + 1) << "a gap or an overlap at row " << i;
+  }
+}
+
+TEST(DaemonRecord, APathThatCannotBeCreatedStopsStartUpAndSaysWhy) {
+  test::TempDir dir;
+  const std::string file = dir.file("no-such-directory/run.csv");
+  test::DaemonProcess daemon(dir, test::SimConfig().set("record", "file", file).text());
+  const test::ExitStatus status = daemon.wait_exit(20000);
+  ASSERT_TRUE(status.exited) << daemon.log();
+  EXPECT_NE(status.code, 0);
+  EXPECT_THAT(daemon.log(), HasSubstr("cannot create " + file));
+  EXPECT_THAT(daemon.log(), HasSubstr("No such file or directory"));
+}
+
+}  // namespace
+}  // namespace omega::recording
