@@ -70,6 +70,7 @@ enum class CalibrationMethod : std::uint8_t {
   kSixPosition,             ///< eq. 25, accelerometer or gyro: "six-position"
   kInPlane,                 ///< the article's five-angle method, eq. 32-34: "in-plane"
   kRelative,                ///< sensor 2 into sensor 1's axes, reference-free: "relative"
+  kStillGyroBias,           ///< a gyro's bias from still poses (true rate zero): "still-gyro-bias"
 };
 /// The names quoted above, as written in calibration records.
 std::string_view to_string(CalibrationMethod method);

@@ -587,6 +587,33 @@ double angle_deg(const Vec3& a, const Vec3& b) {
   return std::acos(std::clamp(c, -1.0, 1.0)) * kRadToDeg;
 }
 
+/// An in-plane pose out of the arm's plane by more than this is refused.
+constexpr double kInPlaneMaxTiltDeg = 10.0;
+
+/// Why sensor 1's reading is not in-plane pose `index`, or empty. The five
+/// angles are only 15 degrees apart, and an uncalibrated chip's reading can
+/// point a few degrees off: the pose must be nearest to the angle asked for.
+std::string in_plane_pose_problem(const Vec3& reading, std::size_t index) {
+  const double tilt = std::asin(std::clamp(reading.y() / reading.norm(), -1.0, 1.0)) * kRadToDeg;
+  if (std::abs(tilt) > kInPlaneMaxTiltDeg) {
+    return fmt::format(
+        "sensor 1 reads the arm {:.0f} degrees out of its X-Z plane; turn the body so that its Y "
+        "axis is level (along the pivot)",
+        std::abs(tilt));
+  }
+  const double arm_deg = std::atan2(reading.z(), reading.x()) * kRadToDeg;
+  const double asked = kArticleArmAnglesDeg[index];
+  for (const double other : kArticleArmAnglesDeg) {
+    if (std::abs(arm_deg - other) < std::abs(arm_deg - asked)) {
+      return fmt::format(
+          "sensor 1 reads the arm at {:+.0f} degrees, nearer {:+.0f} than the {:+.0f} asked for; "
+          "set the arm as the prompt says",
+          arm_deg, other, asked);
+    }
+  }
+  return {};
+}
+
 class PoseSampler {
  public:
   PoseSampler(const std::string& socket, int timeout_ms)
@@ -649,6 +676,34 @@ struct AcceptedPose {
   PoseMeans means;
   Stillness stillness;
 };
+
+struct GyroBiasFit {
+  AffineMap map;     ///< `current` with its offset moved so that a still body reads zero
+  Vec3 bias_radps;   ///< the still reading through `current`, removed
+  FitReport report;  ///< residuals: each pose's corrected mean
+};
+
+/// Every accepted pose is a still body, so each gyro's true rate is zero (the
+/// earth's 0.004 deg/s is far below the chip's bias stability): the mean
+/// reading over the poses, through the map already in effect, is its bias.
+GyroBiasFit fit_still_gyro_bias(const AffineMap& current, const std::vector<AcceptedPose>& poses,
+                                std::size_t sensor) {
+  GyroBiasFit fit;
+  fit.bias_radps = Vec3::Zero();
+  for (const AcceptedPose& p : poses) fit.bias_radps += current.apply(p.means.gyro[sensor]);
+  fit.bias_radps /= static_cast<double>(poses.size());
+  fit.map = current;
+  fit.map.offset -= fit.bias_radps;
+  fit.report.method = CalibrationMethod::kStillGyroBias;
+  double sum = 0.0;
+  for (const AcceptedPose& p : poses) {
+    const Vec3 residual = fit.map.apply(p.means.gyro[sensor]);
+    fit.report.pose_residuals.push_back(residual);
+    sum += residual.squaredNorm();
+  }
+  fit.report.rms_residual = std::sqrt(sum / static_cast<double>(poses.size()));
+  return fit;
+}
 
 std::optional<CalibrationRecord> read_base_record(const std::string& path,
                                                   const CalibrationRecord& fresh) {
@@ -803,6 +858,13 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
         continue;
       }
     }
+    if (options.procedure == Procedure::kInPlane) {
+      const std::string wrong = in_plane_pose_problem(reading, poses.size());
+      if (!wrong.empty()) {
+        std::printf("  pose %zu rejected: %s\n", poses.size() + 1, wrong.c_str());
+        continue;
+      }
+    }
     if (options.procedure == Procedure::kRelative) {
       const auto similar = std::find_if(poses.begin(), poses.end(), [&](const AcceptedPose& p) {
         return angle_deg(p.means.accel[0], reading) < kMinPoseAngleDeg;
@@ -877,6 +939,16 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
   } catch (const CalibrationError& error) {
     std::printf("the fit is refused: %s\nnothing written; take the poses again\n", error.what());
     return 2;
+  }
+  for (std::size_t s = 0; s < 2; ++s) {
+    const GyroBiasFit bias = fit_still_gyro_bias(record.set.gyro[s], poses, s);
+    std::printf(
+        "sensor %zu gyro: bias (%+.3f, %+.3f, %+.3f) deg/s removed, spread over the poses "
+        "%.3f deg/s (its scale needs a turntable: calibrate solve --method six)\n",
+        s + 1, bias.bias_radps.x() * kRadToDeg, bias.bias_radps.y() * kRadToDeg,
+        bias.bias_radps.z() * kRadToDeg, bias.report.rms_residual * kRadToDeg);
+    record.set.gyro[s] = bias.map;
+    record.gyro_fits[s].push_back(bias.report);
   }
   if (worst == Verdict::kRedo) {
     std::printf("verdict: redo (%s)\nnothing written; take the poses again\n",

@@ -407,6 +407,10 @@ void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
            {{"pendulum", std::string("pendulum")}, {"poses", std::string("poses")}});
   r.number("pose_hold_s", c.pose_hold_s, 0.1, 3600.0, " seconds");
   r.number("pose_move_s", c.pose_move_s, 0.05, 3600.0, " seconds");
+  r.choice("pose_set", c.pose_set,
+           {{"random", std::string("random")},
+            {"six", std::string("six")},
+            {"plane", std::string("plane")}});
   r.integer("pose_count", c.pose_count, 2, 1000, "");
   r.number("sensor1_radius_m", c.sensor1_radius_m, 0.0, 100.0, " metres from the pivot", true);
   r.number("release_deg", c.release_deg, 0.0, 90.0, " degrees from the vertical", true);

@@ -140,6 +140,11 @@ struct SimulationConfig {
   /// turned to the next over pose_move_s, as an operator sets calibration
   /// poses by hand (to rehearse and test `omegactl calibrate`).
   std::string profile = "pendulum";
+  /// Which orientations "poses" cycles through: "random" (pose_count drawn
+  /// from seed), "six" (sensor 1's +X, -X, +Y, -Y, +Z, -Z up, in the order
+  /// omegactl calibrate six asks for them) or "plane" (the arm at the
+  /// article's five angles in sensor 1's X-Z plane, for calibrate plane).
+  std::string pose_set = "random";
   double pose_hold_s = 4.0;
   double pose_move_s = 1.0;
   int pose_count = 8;

@@ -17,6 +17,7 @@
 #include "i2c/i2c_timing.hpp"
 #include "i2c/linux_i2c_bus.hpp"
 #include "mpu9150/fake_mpu9150.hpp"
+#include "omega/calibration.hpp"
 #include "omega/sim/imu_errors.hpp"
 #include "omega/sim/pendulum.hpp"
 #include "omega/sim/poses.hpp"
@@ -186,6 +187,24 @@ SensorRig::~SensorRig() = default;
 
 namespace {
 
+/// The orientations simulation.pose_set names.
+std::vector<sim::Quat> pose_cycle(const SimulationConfig& s) {
+  if (s.pose_set == "six") {
+    const auto six = sim::six_position_orientations();
+    return {six.begin(), six.end()};
+  }
+  if (s.pose_set == "plane") {
+    std::vector<sim::Quat> out;
+    for (const double angle_deg : kArticleArmAnglesDeg) {
+      // Sensor 1 reads g (cos a, 0, sin a) with the arm at a (in_plane_reference_mps2).
+      const double a = angle_deg * kDegToRad;
+      out.push_back(sim::orientation_with_up(Vec3(std::cos(a), 0.0, std::sin(a))));
+    }
+    return out;
+  }
+  return sim::random_orientations(static_cast<std::size_t>(s.pose_count), s.seed);
+}
+
 /// simulation.profile = "poses": the body held still in a cycle of
 /// orientations, each for hold_s, then turned to the next over move_s by a
 /// raised-cosine slew about the body origin (so the rate and its derivative
@@ -252,9 +271,8 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
   try {
     sim::check_rig(rig);
     if (s.profile == "poses") {
-      motion_ = std::make_shared<const StillPosesMotion>(
-          sim::random_orientations(static_cast<std::size_t>(s.pose_count), s.seed), s.pose_hold_s,
-          s.pose_move_s);
+      motion_ =
+          std::make_shared<const StillPosesMotion>(pose_cycle(s), s.pose_hold_s, s.pose_move_s);
     } else {
       motion_ = std::make_shared<const sim::PendulumMotion>(pendulum);
     }
@@ -303,8 +321,8 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
       "{} m from the pivot, baseline [{}, {}, {}] m, sensor errors \"{}\"; two fake MPU-9150 at "
       "0x{:02x}/0x{:02x} on a {} kHz fake bus; trigger {}",
       s.profile == "poses"
-          ? fmt::format("the body held still in {} orientations, {} s each, {} s to turn",
-                        s.pose_count, s.pose_hold_s, s.pose_move_s)
+          ? fmt::format("the body held still in {} orientations ({}), {} s each, {} s to turn",
+                        pose_cycle(s).size(), s.pose_set, s.pose_hold_s, s.pose_move_s)
           : fmt::format("the article's pendulum released from {} deg (again every {} s)",
                         s.release_deg, s.rerelease_period_s),
       s.sensor1_radius_m, config.estimator.baseline_m.x(), config.estimator.baseline_m.y(),

@@ -20,6 +20,7 @@ std::string_view to_string(CalibrationMethod method) {
     case CalibrationMethod::kSixPosition: return "six-position";
     case CalibrationMethod::kInPlane: return "in-plane";
     case CalibrationMethod::kRelative: return "relative";
+    case CalibrationMethod::kStillGyroBias: return "still-gyro-bias";
   }
   return "unknown";
 }

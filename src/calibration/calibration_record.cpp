@@ -20,9 +20,10 @@ namespace {
 
 using namespace std::string_view_literals;
 
-constexpr std::array<CalibrationMethod, 5> kAllMethods{
+constexpr std::array<CalibrationMethod, 6> kAllMethods{
     CalibrationMethod::kGeneralSensorModel, CalibrationMethod::kGeneralCorrectionModel,
-    CalibrationMethod::kSixPosition, CalibrationMethod::kInPlane, CalibrationMethod::kRelative};
+    CalibrationMethod::kSixPosition,        CalibrationMethod::kInPlane,
+    CalibrationMethod::kRelative,           CalibrationMethod::kStillGyroBias};
 
 // A matrix whose singular values differ by more than this is no calibration
 // of a working sensor; it would amplify noise a million-fold in some direction.

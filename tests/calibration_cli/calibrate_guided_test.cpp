@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "daemon_process.hpp"
+#include "omega/calibration.hpp"
 #include "omega/calibration_record.hpp"
 #include "omega/sim/imu_errors.hpp"
 
@@ -112,6 +113,98 @@ TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsI
   EXPECT_EQ(status["pid"], daemon.pid());
   EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: calibration loaded " + calibration));
   EXPECT_FALSE(daemon.exited());
+}
+
+/// Runs a guided procedure against a simulated daemon whose body cycles
+/// through that procedure's own poses (simulation.pose_set), with chips fresh
+/// from the reel; returns the record written. Enter comes from a file, so
+/// takes of the wrong pose (the body not yet turned) are refused and retried.
+CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
+                             const std::string& pose_set, std::int64_t seed,
+                             std::string& transcript) {
+  const std::string calibration = dir.file("calibration.toml");
+  SimConfig config;
+  config.set("simulation", "profile", "poses")
+      .set("simulation", "pose_set", pose_set)
+      .set("simulation", "pose_hold_s", 2.0)
+      .set("simulation", "pose_move_s", 0.5)
+      .set("simulation", "sensor_errors", "uncalibrated")
+      .set("simulation", "seed", seed)
+      .set("calibration", "file", calibration);
+  DaemonProcess daemon(dir, config.text());
+  EXPECT_TRUE(daemon.wait_ready()) << daemon.log();
+  test::write_file(dir.file("enter.txt"), std::string(400, '\n'));
+  const std::string out = dir.file("calibrate.out");
+  const int code = run_with_stdin(
+      {OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate", procedure, "--samples", "100"},
+      dir.file("enter.txt"), out, 120000);
+  transcript = read_file(out);
+  EXPECT_EQ(code, 0) << transcript << daemon.log();
+  EXPECT_THAT(transcript, HasSubstr("verdict: good")) << transcript;
+  EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: calibration loaded " + calibration));
+  return parse_calibration_toml(read_file(calibration), calibration);
+}
+
+/// The simulated chip's noiseless reading of specific force f (body axes).
+Vec3 chip_reading(const sim::TriadErrors& e, const Vec3& f) {
+  return e.gain() * f + e.bias;
+}
+
+TEST(CalibrateGuided, SixPositionRecoversEachChipsAccelerometerAndGyroBias) {
+  TempDir dir;
+  constexpr std::int64_t kSeed = 11;
+  std::string transcript;
+  const CalibrationRecord record = run_guided(dir, "six", "six", kSeed, transcript);
+  EXPECT_THAT(transcript, HasSubstr("Pose 6 of 6: set the body on a level surface with its -Z"));
+  EXPECT_THAT(transcript, HasSubstr("pose 6 accepted"));
+  EXPECT_EQ(record.method, CalibrationMethod::kSixPosition);
+  const auto errors =
+      sim::draw_rig_errors(sim::ErrorSigmas::uncalibrated(), static_cast<std::uint64_t>(kSeed));
+  // Any specific force, not only the six poses: the fitted map must undo the
+  // chip's gain, misalignment and bias. 100 samples of 9 mg noise per pose
+  // leave about 1 mg; the chips' own errors are 30 to 60 mg at 1 g.
+  const std::array<Vec3, 4> forces{Vec3(0.6, -0.5, 0.62), Vec3(-0.9, 0.3, -0.3),
+                                   Vec3(0.1, 0.99, 0.05), Vec3(0.0, 0.0, 1.0)};
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (const Vec3& unit : forces) {
+      const Vec3 f = unit.normalized() * kStandardGravity;
+      const Vec3 raw = chip_reading(errors[s].accel, f);
+      EXPECT_GT((raw - f).norm(), 0.02 * kStandardGravity) << "the chip must need calibrating";
+      EXPECT_LT((record.set.accel[s].apply(raw) - f).norm(), 4e-3 * kStandardGravity)
+          << "sensor " << s + 1 << " at " << unit.transpose();
+    }
+    // The gyro bias, from the still poses (3 deg/s drawn; 0.1 deg/s allowed).
+    const Vec3 still = record.set.gyro[s].apply(errors[s].gyro.bias);
+    EXPECT_GT(errors[s].gyro.bias.norm(), 0.5 * kDegToRad);
+    EXPECT_LT(still.norm(), 0.1 * kDegToRad) << "sensor " << s + 1;
+    ASSERT_FALSE(record.gyro_fits[s].empty());
+    EXPECT_EQ(record.gyro_fits[s].back().method, CalibrationMethod::kStillGyroBias);
+  }
+}
+
+TEST(CalibrateGuided, InPlaneRecoversTheArmPlaneOfEachChip) {
+  TempDir dir;
+  constexpr std::int64_t kSeed = 12;
+  std::string transcript;
+  const CalibrationRecord record = run_guided(dir, "plane", "plane", kSeed, transcript);
+  EXPECT_THAT(transcript, HasSubstr("Pose 5 of 5: set the arm at -45 degrees"));
+  EXPECT_EQ(record.method, CalibrationMethod::kInPlane);
+  const auto errors =
+      sim::draw_rig_errors(sim::ErrorSigmas::uncalibrated(), static_cast<std::uint64_t>(kSeed));
+  // The five angles span the arm's X-Z plane only: the fit must be right for
+  // any arm angle in that plane (X and Z), not only the five it saw.
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (const double angle_deg : {60.0, 15.0, -10.0, -75.0}) {
+      const Vec3 f = in_plane_reference_mps2(angle_deg * kDegToRad);
+      const Vec3 raw = chip_reading(errors[s].accel, f);
+      const Vec3 corrected = record.set.accel[s].apply(raw);
+      EXPECT_GT((raw - f).norm(), 0.02 * kStandardGravity);
+      EXPECT_LT(std::abs(corrected.x() - f.x()), 4e-3 * kStandardGravity)
+          << "sensor " << s + 1 << " at " << angle_deg;
+      EXPECT_LT(std::abs(corrected.z() - f.z()), 4e-3 * kStandardGravity)
+          << "sensor " << s + 1 << " at " << angle_deg;
+    }
+  }
 }
 
 TEST(CalibrateGuided, ClosedInputStopsWithoutWritingAnything) {
