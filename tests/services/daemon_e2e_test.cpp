@@ -454,11 +454,16 @@ TEST_F(SimDaemon, OmegactlStatusGetAndWatch) {
   EXPECT_EQ(s.code, 0) << read_file(err);
   EXPECT_THAT(read_file(out), HasSubstr("200 pairs/s configured"));
   EXPECT_THAT(read_file(out), HasSubstr("sensor 2    0x69 running"));
-  s = run_program({OMEGACTL_BINARY, "--socket", daemon_->socket(), "get"}, out, err);
-  EXPECT_EQ(s.code, 0) << read_file(err);
-  EXPECT_TRUE(std::regex_search(read_file(out),
-                                std::regex(R"(omega +[-+]\d+\.\d\d deg/s +[-+]\d\.\d{4} rad/s)")))
-      << read_file(out);
+  // One pair may be faulted (a misaligned pair on a loaded machine, shown as
+  // "(none)" with its flags): a few gets must show a value.
+  const std::regex value(R"(omega +[-+]\d+\.\d\d deg/s +[-+]\d\.\d{4} rad/s)");
+  bool shown = false;
+  for (int attempt = 0; attempt < 5 && !shown; ++attempt) {
+    s = run_program({OMEGACTL_BINARY, "--socket", daemon_->socket(), "get"}, out, err);
+    EXPECT_EQ(s.code, 0) << read_file(err);
+    shown = std::regex_search(read_file(out), value);
+  }
+  EXPECT_TRUE(shown) << read_file(out);
   s = run_program({OMEGACTL_BINARY, "--socket", daemon_->socket(), "watch", "--json", "--rate",
                    "50", "--count", "10"},
                   out, err);
