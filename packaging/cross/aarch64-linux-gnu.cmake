@@ -16,5 +16,10 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 # link pulls amd64 objects into an arm64 binary.
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig)
 set(ENV{PKG_CONFIG_PATH} "")
-# ctest runs the cross-built tests through user-mode QEMU.
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static;-L;/usr/aarch64-linux-gnu)
+# ctest runs the cross-built tests through user-mode QEMU, with the guest's
+# root at the host's: its loader and libraries then all come from the
+# multiarch libc6:arm64 that the :arm64 -dev packages pull in. With -L
+# /usr/aarch64-linux-gnu the loader would be the cross toolchain's
+# (libc6-arm64-cross, another glibc build) and libc the multiarch one; that
+# mix hangs or crashes in the first pthread_create.
+set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static;-L;/)

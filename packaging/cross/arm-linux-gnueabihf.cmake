@@ -16,5 +16,10 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 # link pulls amd64 objects into an armhf binary.
 set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/arm-linux-gnueabihf/pkgconfig:/usr/share/pkgconfig)
 set(ENV{PKG_CONFIG_PATH} "")
-# ctest runs the cross-built tests through user-mode QEMU.
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-arm-static;-L;/usr/arm-linux-gnueabihf)
+# ctest runs the cross-built tests through user-mode QEMU, with the guest's
+# root at the host's: its loader and libraries then all come from the
+# multiarch libc6:armhf that the :armhf -dev packages pull in. With -L
+# /usr/arm-linux-gnueabihf the loader would be the cross toolchain's
+# (libc6-armhf-cross, another glibc build) and libc the multiarch one; that
+# mix hangs or crashes in the first pthread_create.
+set(CMAKE_CROSSCOMPILING_EMULATOR qemu-arm-static;-L;/)
