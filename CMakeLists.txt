@@ -16,6 +16,13 @@ option(OMEGA_BUILD_BENCH "Build the benchmarks" ON)
 include(cmake/Dependencies.cmake)
 include(cmake/Warnings.cmake)
 
+# Arithmetic exactly as written, on every target: GCC fuses a * b + c into
+# one FMA where the CPU has it (every ARMv8, so the Pi) and differently in
+# different inlined copies, which made the vector and scalar Bessel filters
+# disagree in the last bit on arm64, and would make a Pi's estimates differ
+# from a replay of its recording on a PC.
+add_compile_options(-ffp-contract=off)
+
 if(OMEGA_SANITIZE)
   # -O1: unoptimised Eigen is tens of times slower, too slow for the daemon's
   # end-to-end tests to keep their cadence; -O1 keeps the reports exact.
