@@ -29,15 +29,20 @@ add_executable(omegad omegad/main.cpp)
 target_compile_definitions(omegad PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")
 target_link_libraries(omegad PRIVATE omega_service CLI11::CLI11 omega_warnings)
 
-add_executable(omegactl omegactl/connection.cpp omegactl/view.cpp omegactl/main.cpp)
-target_sources(omegactl PRIVATE omegactl/calibrate.cpp omegactl/plot.cpp)
+# omegactl's commands as a library: the binary is main() on top, and the
+# tests link the same objects instead of compiling them again.
+add_library(omegactl_commands STATIC
+  omegactl/calibrate.cpp omegactl/connection.cpp omegactl/plot.cpp omegactl/record.cpp
+  omegactl/replay.cpp omegactl/simulate.cpp omegactl/view.cpp)
+target_include_directories(omegactl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(omegactl_commands
+  PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_core omega_recording omega_service
+  PRIVATE omega_warnings)
 # omegactl plot runs this script: beside the binary in the build tree, in
 # share/omegad when installed (omegactl/plot.hpp says where it looks).
 configure_file(omegactl/omega_plot.py ${CMAKE_CURRENT_BINARY_DIR}/omega_plot.py COPYONLY)
 install(PROGRAMS omegactl/omega_plot.py DESTINATION share/omegad)
-target_sources(omegactl PRIVATE omegactl/record.cpp omegactl/replay.cpp omegactl/simulate.cpp)
-target_include_directories(omegactl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_executable(omegactl omegactl/main.cpp)
 target_compile_definitions(omegactl PRIVATE OMEGA_RELEASE="${PROJECT_VERSION}")
-target_link_libraries(omegactl PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_warnings)
-target_link_libraries(omegactl PRIVATE omega_core)
-target_link_libraries(omegactl PRIVATE omega_recording omega_service)
+target_link_libraries(omegactl PRIVATE omegactl_commands omega_warnings)

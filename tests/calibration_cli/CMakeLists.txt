@@ -1,15 +1,11 @@
 # omegactl calibrate and omegactl plot.
 #
 # calibrate_cli_unit_test: the pose-table reader, the verdict, the stillness
-# test and the atomic writer, compiled in from services/omegactl.
+# test and the atomic writer, from omegactl's own command library.
 # calibrate_cli_test: the real omegactl binary on the article's tables, and
 # the guided relative calibration against the real omegad on simulated
 # sensors. plot_cli_test: omegactl plot writes a valid SVG and PNG.
-omega_add_gtest(calibrate_cli_unit_test
-  SOURCES calibrate_unit_test.cpp ${PROJECT_SOURCE_DIR}/services/omegactl/calibrate.cpp
-          ${PROJECT_SOURCE_DIR}/services/omegactl/connection.cpp
-  LIBS omega_core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
-target_include_directories(calibrate_cli_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/services)
+omega_add_gtest(calibrate_cli_unit_test SOURCES calibrate_unit_test.cpp LIBS omegactl_commands)
 
 function(omega_add_cli_test name)
   # e2e: they run omegactl (and omegad) as child processes.
