@@ -1,16 +1,23 @@
 cmake_minimum_required(VERSION 3.25)
+# Release is -O2, the optimisation the tests are tuned on (CMake's -O3 also
+# raises GCC 12's false -Wrestrict errors in std::string). Set before
+# project() so that a -DCMAKE_CXX_FLAGS_RELEASE=... of one's own still wins.
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Flags of the Release build")
 project(omegad VERSION 0.1.0 DESCRIPTION "Angular velocity from two MPU-9150 accelerometers" LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Without debug information by default: it adds a third to every build and
+# the package strips it. -DCMAKE_BUILD_TYPE=RelWithDebInfo for a debugger.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
 option(OMEGA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(OMEGA_BUILD_TESTS "Build the test suite" ON)
+option(OMEGA_BUILD_E2E_TESTS "Build the end-to-end tests, which start omegad and omegactl" ON)
 option(OMEGA_BUILD_BENCH "Build the benchmarks" ON)
 
 include(cmake/Dependencies.cmake)
@@ -26,7 +33,8 @@ add_compile_options(-ffp-contract=off)
 if(OMEGA_SANITIZE)
   # -O1: unoptimised Eigen is tens of times slower, too slow for the daemon's
   # end-to-end tests to keep their cadence; -O1 keeps the reports exact.
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O1)
+  # -g1: line tables, all a report needs, at a fraction of -g's build time.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

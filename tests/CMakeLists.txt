@@ -10,6 +10,14 @@ target_link_libraries(omega_test_allocation_counter PRIVATE omega_warnings)
 
 function(omega_add_gtest name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  # Without OMEGA_BUILD_E2E_TESTS (the cross builds, whose binaries this
+  # machine cannot start as children) an end-to-end test is neither built
+  # nor registered; the target stays defined for the calls that follow.
+  if("e2e" IN_LIST ARG_LABELS AND NOT OMEGA_BUILD_E2E_TESTS)
+    add_executable(${name} EXCLUDE_FROM_ALL ${ARG_SOURCES})
+    target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
+    return()
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} omega_warnings GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE OMEGA_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"

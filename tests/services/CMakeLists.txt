@@ -28,13 +28,15 @@ omega_add_binary_test(omegad_lifecycle_test daemon_lifecycle_test.cpp)
 
 # The Python client, against the real daemon. Without python3 the test is
 # still registered, and fails saying why: it must never silently vanish.
-find_package(Python3 COMPONENTS Interpreter)
-if(Python3_Interpreter_FOUND)
-  add_test(NAME omegad_python_client
-           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
-                   $<TARGET_FILE:omegad> ${PROJECT_SOURCE_DIR})
-else()
-  add_test(NAME omegad_python_client
-           COMMAND sh -c "echo 'python3 not found: install python3 to test services/clients/python'; exit 1")
+if(OMEGA_BUILD_E2E_TESTS)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME omegad_python_client
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.py
+                     $<TARGET_FILE:omegad> ${PROJECT_SOURCE_DIR})
+  else()
+    add_test(NAME omegad_python_client
+             COMMAND sh -c "echo 'python3 not found: install python3 to test services/clients/python'; exit 1")
+  endif()
+  set_tests_properties(omegad_python_client PROPERTIES TIMEOUT 120 LABELS e2e RUN_SERIAL TRUE)
 endif()
-set_tests_properties(omegad_python_client PROPERTIES TIMEOUT 120 LABELS e2e RUN_SERIAL TRUE)
