@@ -9,15 +9,23 @@ src=$(cd "$(dirname "$0")/../.." && pwd)
 arch=${1:?usage: cross-build.sh arm64|armhf [BUILD_DIR]}
 build=${2:-build-$arch}
 case $arch in
-  arm64) toolchain=aarch64-linux-gnu ;;
-  armhf) toolchain=arm-linux-gnueabihf ;;
+  arm64) toolchain=aarch64-linux-gnu; machine="ARM aarch64" ;;
+  armhf) toolchain=arm-linux-gnueabihf; machine="ARM, EABI5" ;;
   *) echo "cross-build.sh: unknown architecture '$arch' (arm64 or armhf)" >&2; exit 1 ;;
 esac
 "$src/packaging/scripts/install-cross-deps.sh" "$arch"
+# The end-to-end tests are not built: they start omegad and omegactl as
+# children, which this machine cannot run without QEMU in between.
 cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DOMEGA_BUILD_BENCH=OFF \
-      -DCMAKE_TOOLCHAIN_FILE="$src/packaging/cross/$toolchain.cmake"
+      -DOMEGA_BUILD_E2E_TESTS=OFF -DCMAKE_TOOLCHAIN_FILE="$src/packaging/cross/$toolchain.cmake"
 cmake --build "$build" -j"$(nproc)"
-# Every test not labelled e2e; ctest runs each through the toolchain's QEMU.
-ctest --test-dir "$build" -LE e2e --output-on-failure -j"$(nproc)" --timeout 300
+# Every unit test; ctest runs each through the toolchain's QEMU.
+ctest --test-dir "$build" --output-on-failure -j"$(nproc)" --timeout 300
 "$src/packaging/scripts/check-package.sh" "$build"
-file "$build/services/omegad"
+for binary in omegad omegactl; do
+  description=$(file -b "$build/services/$binary")
+  case $description in
+    *"$machine"*) echo "cross-build: $binary: $description" ;;
+    *) echo "cross-build: $build/services/$binary is not an $arch binary: $description" >&2; exit 1 ;;
+  esac
+done

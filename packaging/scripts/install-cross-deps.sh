@@ -9,7 +9,7 @@ case $arch in arm64|armhf) ;; *) echo "install-cross-deps.sh: unknown architectu
 # Libraries with code (headers-only ones such as Eigen, nlohmann-json and
 # CLI11 are architecture-independent and come from build-deps.txt).
 libs=(libspdlog-dev libfmt-dev libtomlplusplus-dev libgpiod-dev libsystemd-dev libi2c-dev libgtest-dev libgmock-dev)
-wanted=(crossbuild-essential-$arch qemu-user-static "${libs[@]/%/:$arch}")
+wanted=(crossbuild-essential-$arch qemu-user-static file "${libs[@]/%/:$arch}")
 as_root=()
 [ "$(id -u)" -eq 0 ] || as_root=(sudo)
 if ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
