@@ -1,10 +1,11 @@
-// omegactl calibrate relative against the real omegad on simulated sensors:
-// chips fresh from the reel (sensor_errors = "uncalibrated") on a body held
-// still in a cycle of orientations (simulation.profile = "poses"). Enter is
-// read from a file, so the procedure runs unattended; the simulated body
-// turns on its own schedule, so some takes land on a turn and must be
-// rejected by the stillness test. The map written must be the one the
-// simulator's error model implies, and omegad must load it on SIGHUP.
+// omegactl calibrate relative, six and plane against the real omegad on
+// simulated sensors: chips fresh from the reel (sensor_errors =
+// "uncalibrated") on a body held still in a cycle of orientations
+// (simulation.profile = "poses"; pose_set = "six" or "plane" for those
+// procedures). Enter is read from a file, so the procedure runs unattended;
+// the simulated body turns on its own schedule, so some takes land on a turn
+// or on the wrong pose and must be refused. The maps written must be the ones
+// the simulator's error model implies, and omegad must load them on SIGHUP.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -37,37 +38,59 @@ int run_with_stdin(const std::vector<std::string>& argv, const std::string& stdi
   return status.exited ? status.code : -1;
 }
 
-TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsIt) {
-  TempDir dir;
+/// Runs a guided procedure against a simulated daemon whose body cycles
+/// through `pose_set` (simulation.pose_set), with chips fresh from the reel;
+/// checks the verdict and that omegad loaded the file, and returns the
+/// record written. Enter comes from a file, with far more Enters than poses:
+/// takes of a moving body or of the wrong pose are refused and retried.
+CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
+                             const std::string& pose_set, std::int64_t seed,
+                             const std::vector<std::string>& extra_args, std::string& transcript) {
   const std::string calibration = dir.file("calibration.toml");
-  constexpr std::int64_t kSeed = 7;
   SimConfig config;
   config.set("simulation", "profile", "poses")
+      .set("simulation", "pose_set", pose_set)
       .set("simulation", "pose_hold_s", 2.0)
       .set("simulation", "pose_move_s", 0.5)
       .set("simulation", "sensor_errors", "uncalibrated")
-      .set("simulation", "seed", kSeed)
-      .set("calibration", "file", calibration)
-      .set("calibration", "required", false);
+      .set("simulation", "seed", seed)
+      .set("calibration", "file", calibration);
   DaemonProcess daemon(dir, config.text());
-  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
-
-  // Far more Enters than poses: the rejected takes are retried.
+  EXPECT_TRUE(daemon.wait_ready()) << daemon.log();
   test::write_file(dir.file("enter.txt"), std::string(400, '\n'));
   const std::string out = dir.file("calibrate.out");
-  const int code = run_with_stdin({OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate",
-                                   "relative", "--samples", "100", "--identity", "simulated poses"},
-                                  dir.file("enter.txt"), out, 90000);
-  const std::string transcript = read_file(out);
-  ASSERT_EQ(code, 0) << transcript << daemon.log();
+  std::vector<std::string> argv = {
+      OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate", procedure, "--samples", "100"};
+  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  const int code = run_with_stdin(argv, dir.file("enter.txt"), out, 120000);
+  transcript = read_file(out);
+  EXPECT_EQ(code, 0) << transcript << daemon.log();
+  EXPECT_THAT(transcript, HasSubstr("verdict: good")) << transcript;
+  EXPECT_THAT(transcript, HasSubstr("omegad reloaded: loaded " + calibration));
+  EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: calibration loaded " + calibration));
+
+  // omegad applies it: STATUS says so, and it is still running.
+  LineClient client(daemon.socket());
+  const nlohmann::json status = client.request(R"({"cmd":"status"})", "STATUS", 3000);
+  EXPECT_EQ(status["calibration"]["applied"], true);
+  EXPECT_EQ(status["calibration"]["last_reload"]["ok"], true);
+  EXPECT_EQ(status["pid"], daemon.pid());
+  EXPECT_FALSE(daemon.exited());
+  const CalibrationRecord record = parse_calibration_toml(read_file(calibration), calibration);
+  EXPECT_EQ(status["calibration"]["method"], std::string(to_string(record.method)));
+  return record;
+}
+
+TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsIt) {
+  TempDir dir;
+  constexpr std::int64_t kSeed = 7;
+  std::string transcript;
+  const CalibrationRecord record =
+      run_guided(dir, "relative", "random", kSeed, {"--identity", "simulated poses"}, transcript);
   EXPECT_THAT(transcript, HasSubstr("Pose 6 of 6"));
   EXPECT_THAT(transcript, HasSubstr("pose 6 accepted"));
   // Takes that straddle a turn are refused by the gyro scatter.
   EXPECT_THAT(transcript, HasSubstr("rejected: the body moved: sensor"));
-  EXPECT_THAT(transcript, HasSubstr("verdict: good"));
-  EXPECT_THAT(transcript, HasSubstr("omegad reloaded: loaded " + calibration));
-
-  const CalibrationRecord record = parse_calibration_toml(read_file(calibration), calibration);
   EXPECT_EQ(record.method, CalibrationMethod::kRelative);
   EXPECT_EQ(record.configuration.identity, "simulated poses");
   ASSERT_TRUE(record.configuration.accel_range.has_value());
@@ -101,48 +124,6 @@ TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsI
   EXPECT_LT((fitted.offset - c_true).cwiseAbs().maxCoeff(), 2e-3 * kStandardGravity)
       << fitted.offset.transpose() << " vs " << c_true.transpose();
   EXPECT_LT(record.accel_fits[1][0].rms_residual, 2e-3 * kStandardGravity);
-
-  // omegad applies it: STATUS says so, and its estimates are flagged.
-  LineClient client(daemon.socket());
-  const nlohmann::json status = client.request(R"({"cmd":"status"})", "STATUS", 3000);
-  ASSERT_FALSE(status.is_null());
-  EXPECT_EQ(status["calibration"]["applied"], true);
-  EXPECT_EQ(status["calibration"]["method"], "relative");
-  EXPECT_EQ(status["calibration"]["identity"], "simulated poses");
-  EXPECT_EQ(status["calibration"]["last_reload"]["ok"], true);
-  EXPECT_EQ(status["pid"], daemon.pid());
-  EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: calibration loaded " + calibration));
-  EXPECT_FALSE(daemon.exited());
-}
-
-/// Runs a guided procedure against a simulated daemon whose body cycles
-/// through that procedure's own poses (simulation.pose_set), with chips fresh
-/// from the reel; returns the record written. Enter comes from a file, so
-/// takes of the wrong pose (the body not yet turned) are refused and retried.
-CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
-                             const std::string& pose_set, std::int64_t seed,
-                             std::string& transcript) {
-  const std::string calibration = dir.file("calibration.toml");
-  SimConfig config;
-  config.set("simulation", "profile", "poses")
-      .set("simulation", "pose_set", pose_set)
-      .set("simulation", "pose_hold_s", 2.0)
-      .set("simulation", "pose_move_s", 0.5)
-      .set("simulation", "sensor_errors", "uncalibrated")
-      .set("simulation", "seed", seed)
-      .set("calibration", "file", calibration);
-  DaemonProcess daemon(dir, config.text());
-  EXPECT_TRUE(daemon.wait_ready()) << daemon.log();
-  test::write_file(dir.file("enter.txt"), std::string(400, '\n'));
-  const std::string out = dir.file("calibrate.out");
-  const int code = run_with_stdin(
-      {OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate", procedure, "--samples", "100"},
-      dir.file("enter.txt"), out, 120000);
-  transcript = read_file(out);
-  EXPECT_EQ(code, 0) << transcript << daemon.log();
-  EXPECT_THAT(transcript, HasSubstr("verdict: good")) << transcript;
-  EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: calibration loaded " + calibration));
-  return parse_calibration_toml(read_file(calibration), calibration);
 }
 
 /// The simulated chip's noiseless reading of specific force f (body axes).
@@ -154,7 +135,7 @@ TEST(CalibrateGuided, SixPositionRecoversEachChipsAccelerometerAndGyroBias) {
   TempDir dir;
   constexpr std::int64_t kSeed = 11;
   std::string transcript;
-  const CalibrationRecord record = run_guided(dir, "six", "six", kSeed, transcript);
+  const CalibrationRecord record = run_guided(dir, "six", "six", kSeed, {}, transcript);
   EXPECT_THAT(transcript, HasSubstr("Pose 6 of 6: set the body on a level surface with its -Z"));
   EXPECT_THAT(transcript, HasSubstr("pose 6 accepted"));
   EXPECT_EQ(record.method, CalibrationMethod::kSixPosition);
@@ -186,7 +167,7 @@ TEST(CalibrateGuided, InPlaneRecoversTheArmPlaneOfEachChip) {
   TempDir dir;
   constexpr std::int64_t kSeed = 12;
   std::string transcript;
-  const CalibrationRecord record = run_guided(dir, "plane", "plane", kSeed, transcript);
+  const CalibrationRecord record = run_guided(dir, "plane", "plane", kSeed, {}, transcript);
   EXPECT_THAT(transcript, HasSubstr("Pose 5 of 5: set the arm at -45 degrees"));
   EXPECT_EQ(record.method, CalibrationMethod::kInPlane);
   const auto errors =

@@ -18,6 +18,7 @@
 
 #include "../services/daemon_process.hpp"
 #include "omega/calibration_record.hpp"
+#include "published_match.hpp"
 #include "recording/reader.hpp"
 #include "recording/replay.hpp"
 
@@ -27,32 +28,12 @@ namespace {
 using nlohmann::json;
 using ::testing::HasSubstr;
 
-double field(const json& m, const char* name) {
-  return m.contains(name) ? m[name].get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
-bool same_bits(double a, double b) {
-  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
-}
-
 /// "stopped after N pairs" from the daemon's last log line.
 std::uint64_t pairs_at_stop(const std::string& log) {
   const std::string marker = "stopped after ";
   const std::size_t at = log.rfind(marker);
   if (at == std::string::npos) return 0;
   return std::strtoull(log.c_str() + at + marker.size(), nullptr, 10);
-}
-
-std::string calibration_text(double accel_offset, const std::string& identity) {
-  CalibrationRecord record;
-  record.method = CalibrationMethod::kRelative;
-  record.created_utc = std::chrono::sys_days{std::chrono::year{2024} / 5 / 1};
-  record.configuration.identity = identity;
-  record.configuration.accel_range = AccelRange::k4g;
-  record.configuration.gyro_range = GyroRange::k500dps;
-  record.configuration.baseline_m = Vec3(0.533, 0.0, 0.0);
-  record.set.accel[1].offset = Vec3(accel_offset, 0.0, 0.0);
-  return write_calibration_toml(record);
 }
 
 TEST(DaemonRecord, EveryPairFromTheFirstReplaysToThePublishedValuesBitForBit) {
@@ -110,17 +91,7 @@ TEST(DaemonRecord, EveryPairFromTheFirstReplaysToThePublishedValuesBitForBit) {
     const auto it = published.find(v.seq);
     if (it == published.end()) return;
     const json& m = it->second;
-    EXPECT_EQ(m["t_mono_ns"].get<MonoNs>(), v.t_mono_ns);
-    EXPECT_TRUE(same_bits(field(m, "omega"), v.omega)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "sigma"), v.sigma)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "omega_c"), v.omega_c)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "omega_t"), v.omega_t)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "alpha"), v.alpha)) << "seq " << v.seq;
-    json flags = json::array();
-    for (int bit = 0; bit < kPublishedFlagCount; ++bit) {
-      if ((v.flags & (1u << bit)) != 0) flags.push_back(std::string(published_flag_name(bit)));
-    }
-    EXPECT_EQ(m["flags"], flags) << "seq " << v.seq;
+    expect_same_as_published(m, v);
     ++compared;
     if (std::isfinite(v.omega)) ++with_omega;
   });
@@ -134,14 +105,14 @@ TEST(DaemonRecord, EveryPairFromTheFirstReplaysToThePublishedValuesBitForBit) {
 TEST(DaemonRecord, ACalibrationReloadStartsANewFileWithTheNewCalibration) {
   test::TempDir dir;
   const std::string calibration = dir.file("calibration.toml");
-  test::write_file(calibration, calibration_text(0.0, "rig A"));
+  test::write_file(calibration, test::calibration_text(0.0, "rig A"));
   test::DaemonProcess daemon(dir, test::SimConfig()
                                       .set("record", "file", dir.file("run.csv"))
                                       .set("calibration", "file", calibration)
                                       .text());
   ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  test::write_file(calibration, calibration_text(0.002, "rig A, recalibrated"));
+  test::write_file(calibration, test::calibration_text(0.002, "rig A, recalibrated"));
   daemon.signal(SIGHUP);
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   test::LineClient control(daemon.socket());

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "../services/daemon_process.hpp"
+#include "published_match.hpp"
 #include "recording/reader.hpp"
 #include "recording/replay.hpp"
 
@@ -20,14 +21,6 @@ namespace omega::recording {
 namespace {
 
 using nlohmann::json;
-
-double field(const json& m, const char* name) {
-  return m.contains(name) ? m[name].get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
-bool same_bits(double a, double b) {
-  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
-}
 
 TEST(RecordE2e, ReplayReproducesTheDaemonsPublishedValuesBitForBit) {
   test::TempDir dir;
@@ -75,25 +68,8 @@ TEST(RecordE2e, ReplayReproducesTheDaemonsPublishedValuesBitForBit) {
     const auto it = published.find(step.values.seq);
     ASSERT_NE(it, published.end()) << "seq " << step.values.seq << " was not seen by the watcher";
     const json& m = it->second;
-    EXPECT_EQ(m["t_mono_ns"].get<MonoNs>(), step.values.t_mono_ns);
     const PublishedValues& v = step.values;
-    EXPECT_TRUE(same_bits(field(m, "omega"), v.omega)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "sigma"), v.sigma)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "omega_c"), v.omega_c)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "omega_t"), v.omega_t)) << "seq " << v.seq;
-    EXPECT_TRUE(same_bits(field(m, "alpha"), v.alpha)) << "seq " << v.seq;
-    if (m.contains("gyro")) {
-      for (std::size_t i = 0; i < 2; ++i) {
-        for (std::size_t j = 0; j < 3; ++j) {
-          EXPECT_TRUE(same_bits(m["gyro"][i][j].get<double>(), v.gyro[i](static_cast<int>(j))));
-        }
-      }
-    }
-    json flags = json::array();
-    for (int bit = 0; bit < kPublishedFlagCount; ++bit) {
-      if ((v.flags & (1u << bit)) != 0) flags.push_back(std::string(published_flag_name(bit)));
-    }
-    EXPECT_EQ(m["flags"], flags) << "seq " << v.seq;
+    expect_same_as_published(m, v);
     ++compared;
     if (std::isfinite(v.omega)) ++with_omega;
   });

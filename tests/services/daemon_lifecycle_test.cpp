@@ -214,19 +214,6 @@ TEST(SocketActivation, ServesTheSocketSystemdPassesAndLeavesItInPlace) {
   EXPECT_TRUE(std::filesystem::exists(path)) << "the socket is systemd's: omegad leaves it";
 }
 
-std::string calibration_text(double accel_offset, const std::string& identity) {
-  CalibrationRecord record;
-  record.method = CalibrationMethod::kRelative;
-  record.created_utc =
-      std::chrono::sys_days{std::chrono::year{2024} / 5 / 1} + std::chrono::hours{12};
-  record.configuration.identity = identity;
-  record.configuration.accel_range = AccelRange::k4g;
-  record.configuration.gyro_range = GyroRange::k500dps;
-  record.configuration.baseline_m = Vec3(0.533, 0.0, 0.0);
-  record.set.accel[1].offset = Vec3(accel_offset, 0.0, 0.0);
-  return write_calibration_toml(record);
-}
-
 TEST(Reload, SighupReloadsTheCalibrationWithoutDroppingClients) {
   TempDir dir;
   const std::string file = dir.file("calibration.toml");

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "line_client.hpp"
+#include "omega/calibration_record.hpp"
 
 extern char** environ;
 
@@ -129,6 +130,22 @@ inline ExitStatus run_program(const std::vector<std::string>& argv, const std::s
   status.code = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   status.signal = WIFSIGNALED(raw) ? WTERMSIG(raw) : 0;
   return status;
+}
+
+/// A relative calibration record for config/sim.toml's rig (4g, 500 deg/s,
+/// d = 0.533 m), sensor 2's accelerometer offset by `accel_offset` m/s^2 in X:
+/// a valid file whose digest changes with the offset.
+inline std::string calibration_text(double accel_offset, const std::string& identity) {
+  CalibrationRecord record;
+  record.method = CalibrationMethod::kRelative;
+  record.created_utc =
+      std::chrono::sys_days{std::chrono::year{2024} / 5 / 1} + std::chrono::hours{12};
+  record.configuration.identity = identity;
+  record.configuration.accel_range = AccelRange::k4g;
+  record.configuration.gyro_range = GyroRange::k500dps;
+  record.configuration.baseline_m = Vec3(0.533, 0.0, 0.0);
+  record.set.accel[1].offset = Vec3(accel_offset, 0.0, 0.0);
+  return write_calibration_toml(record);
 }
 
 class DaemonProcess {
