@@ -66,4 +66,26 @@ SyncTimingPlan plan_sync_timing(const SyncTimingInput& in) {
   return plan;
 }
 
+SyncTimingPlan plan_free_running_timing(const SyncTimingInput& in) {
+  SyncTimingPlan plan;
+  if (in.tick_period_ns <= 0 || in.read_ns <= 0 || in.service_ns < 0 || in.wake_latency_ns < 0) {
+    plan.problem = "timing inputs must be positive (tick period, read time), the rest non-negative";
+    return plan;
+  }
+  plan.cycle_ns = in.wake_latency_ns + 2 * in.read_ns + in.service_ns;
+  plan.max_pair_rate_hz = 1e9 / static_cast<double>(plan.cycle_ns);
+  if (plan.cycle_ns > in.tick_period_ns) {
+    plan.problem = "a " + hz(1e9 / static_cast<double>(in.tick_period_ns)) + " pair rate leaves " +
+                   ms(in.tick_period_ns) + " per pair, but a pair needs " + ms(plan.cycle_ns) +
+                   " (wake latency " + ms(in.wake_latency_ns) + ", two " + ms(in.read_ns) +
+                   " block reads, service " + ms(in.service_ns) +
+                   "): lower [sampling] rate_hz to at most " + hz(plan.max_pair_rate_hz) +
+                   ", or shorten the reads (400 kHz bus; [realtime] sched_fifo for a shorter "
+                   "wake latency)";
+    return plan;
+  }
+  plan.feasible = true;
+  return plan;
+}
+
 }  // namespace omega

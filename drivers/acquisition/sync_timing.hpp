@@ -61,4 +61,11 @@ struct SyncTimingPlan {
 /// Pure arithmetic; never throws for any input (a bad input is a `problem`).
 SyncTimingPlan plan_sync_timing(const SyncTimingInput& input);
 
+/// The same for a trigger that strobes nothing (the timer): no tag to prove,
+/// so the reads start at the tick (read delay and strobe 0) and a pair costs
+/// the wake latency, both reads and the service. Each chip returns its newest
+/// sample, taken within one sample period before the read. sample_period_ns,
+/// clock_tolerance and guard_ns are not used.
+SyncTimingPlan plan_free_running_timing(const SyncTimingInput& input);
+
 }  // namespace omega

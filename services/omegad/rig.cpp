@@ -144,13 +144,17 @@ RigPlan plan_rig(const Config& config) {
   const FakeBusTiming wire{static_cast<std::uint32_t>(config.sensors.bus_khz) * 1000u, 0};
   const MonoNs overhead = simulated ? kSimulatedTransferOverheadNs : kLinuxTransferOverheadNs;
   const std::size_t block = plan_configuration(plan.sensors[0]).block_length;
-  plan.timing = plan_sync_timing(
-      SyncTimingInput{.tick_period_ns = plan.tick_period_ns,
-                      .sample_period_ns = plan.sample_period_ns,
-                      .read_ns = wire.bits_ns(i2c_timing::read_block_bits(block)) + overhead,
-                      .service_ns = 2 * (wire.bits_ns(i2c_timing::read_byte_bits()) + overhead),
-                      .wake_latency_ns = config.realtime.sched_fifo ? kRealtimeWakeLatencyNs
-                                                                    : kOrdinaryWakeLatencyNs});
+  const SyncTimingInput timing{
+      .tick_period_ns = plan.tick_period_ns,
+      .sample_period_ns = plan.sample_period_ns,
+      .read_ns = wire.bits_ns(i2c_timing::read_block_bits(block)) + overhead,
+      .service_ns = 2 * (wire.bits_ns(i2c_timing::read_byte_bits()) + overhead),
+      .wake_latency_ns =
+          config.realtime.sched_fifo ? kRealtimeWakeLatencyNs : kOrdinaryWakeLatencyNs};
+  // The timer strobes no FSYNC pin: there is no tag to prove, so no reason
+  // to wait a sample period before reading.
+  plan.timing = config.trigger.mode == TriggerKind::kTimer ? plan_free_running_timing(timing)
+                                                           : plan_sync_timing(timing);
   if (!plan.timing.feasible) {
     throw RigError(fmt::format("sampling.rate_hz = {} does not fit: {}", config.sampling.rate_hz,
                                plan.timing.problem));

@@ -441,6 +441,33 @@ TEST(SyncTimingPlan, FourHundredHertzFits) {
   EXPECT_TRUE(plan.problem.empty());
 }
 
+TEST(FreeRunningTimingPlan, ReadsStartAtTheTickSoThePairIsOnlyTheReads) {
+  // 400 kHz: 0.453 ms per 14-byte read, SCHED_FIFO wake-up 0.1 ms.
+  const SyncTimingInput at_400khz{.tick_period_ns = 2 * kMs,
+                                  .sample_period_ns = kMs,
+                                  .read_ns = 453 * kUs,
+                                  .service_ns = 160 * kUs,
+                                  .wake_latency_ns = 100 * kUs};
+  const SyncTimingPlan plan = plan_free_running_timing(at_400khz);
+  EXPECT_TRUE(plan.feasible) << plan.problem;
+  EXPECT_EQ(plan.read_delay_ns, 0);
+  EXPECT_EQ(plan.strobe_width_ns, 0);
+  EXPECT_EQ(plan.cycle_ns, (100 + 2 * 453 + 160) * kUs);
+  EXPECT_NEAR(plan.max_pair_rate_hz, 857.6, 0.1);
+  // With a strobe to prove, the same bus allows far less.
+  EXPECT_LT(plan_sync_timing(at_400khz).max_pair_rate_hz, 0.55 * plan.max_pair_rate_hz);
+
+  SyncTimingInput at_1khz = at_400khz;
+  at_1khz.tick_period_ns = kMs;
+  const SyncTimingPlan too_fast = plan_free_running_timing(at_1khz);
+  EXPECT_FALSE(too_fast.feasible);
+  EXPECT_NE(too_fast.problem.find("a 1000 Hz pair rate leaves 1.000 ms per pair, but a pair "
+                                  "needs 1.166 ms"),
+            std::string::npos)
+      << too_fast.problem;
+  EXPECT_NE(too_fast.problem.find("at most 857 Hz"), std::string::npos) << too_fast.problem;
+}
+
 TEST(SyncTimingPlan, AReadLongerThanASamplePeriodCannotBeTagged) {
   // 100 kHz: a 14-byte read takes about 2 ms, longer than the 1 ms sample.
   const SyncTimingPlan plan =
