@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <signal.h>
+#include <sys/eventfd.h>
 #include <sys/signalfd.h>
 #include <unistd.h>
 
@@ -56,6 +57,7 @@ class Daemon {
 
   ~Daemon() {
     if (signal_fd_ >= 0) close(signal_fd_);
+    if (wake_fd_ >= 0) close(wake_fd_);
   }
 
   int run();
@@ -88,6 +90,7 @@ class Daemon {
   std::unique_ptr<Recorder> recorder_;  ///< null without [record] file
   std::unique_ptr<Server> server_;
   int signal_fd_ = -1;
+  int wake_fd_ = -1;  ///< sampler -> server: a pair was published
   RealtimeOutcome realtime_;
 
   CalibrationIdentity calibration_;
@@ -207,6 +210,15 @@ bool Daemon::start_up() {
     recorder_->start();
   }
 
+  // The sampler wakes the server after each pair: a watcher gets it within
+  // microseconds instead of at the server's next 2 ms drain.
+  wake_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (wake_fd_ < 0) {
+    log_->critical("eventfd: {}", std::strerror(errno));
+    return false;
+  }
+  sampler_->set_wake_fd(wake_fd_);
+
   lock_memory(config_.realtime, realtime_);
   RealtimeOutcome thread = sampler_->start(calibration_.applied);
   realtime_.sched_fifo = thread.sched_fifo;
@@ -242,6 +254,11 @@ bool Daemon::start_up() {
     return false;
   }
   server_->add_fd(signal_fd_, [this] { on_signal(); });
+  server_->add_fd(wake_fd_, [this] {
+    std::uint64_t count = 0;
+    [[maybe_unused]] const ssize_t n = ::read(wake_fd_, &count, sizeof count);
+    server_->drain_now();
+  });
   server_->every(kHousekeepingPeriodNs, [this](MonoNs now) { housekeeping(now); });
   if (notifier_.watchdog_timeout_ns() > 0) {
     // Four pings per timeout: one late wake-up never starves the watchdog.

@@ -1,6 +1,7 @@
 #include "omegad/sampler.hpp"
 
 #include <sys/prctl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -176,6 +177,11 @@ void Sampler::publish(const PipelineOutput& out, const SamplePair& pair) {
   s.flags = flags;
 
   publisher_.push(s);
+  if (wake_fd_ >= 0) {
+    const std::uint64_t one = 1;
+    // EFD_NONBLOCK: never waits; it could fail only at a count of 2^64 - 2.
+    [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);
+  }
   if (!held) valid_pairs_.fetch_add(1, std::memory_order_release);
 }
 

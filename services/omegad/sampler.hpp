@@ -72,6 +72,10 @@ class Sampler {
     return failed_waits_.load(std::memory_order_relaxed);
   }
   bool snapshot(SamplerSnapshot& out) const noexcept { return snapshot_.load(out); }
+  /// The eventfd the sampling thread increments after each pair it publishes,
+  /// so the server sends it at once instead of at its next drain (-1: none).
+  /// Non-blocking: the write can never wait. Set before start().
+  void set_wake_fd(int fd) noexcept { wake_fd_ = fd; }
   [[nodiscard]] double filter_delay_s() const noexcept { return filter_delay_s_; }
 
   /// Server thread. False while an earlier update is still on its way (try
@@ -109,6 +113,7 @@ class Sampler {
   bool calibrated_ = false;       ///< sampling thread only
   std::uint64_t generation_ = 0;  ///< sampling thread only: the calibration in effect
 
+  int wake_fd_ = -1;
   RealtimeOutcome realtime_;
   std::atomic<bool> started_{false};
 };

@@ -389,6 +389,10 @@ void Server::update_interest(Client& client) {
   client.want_write = want_write;
 }
 
+void Server::drain_now() {
+  drain_publisher(clock_ns(CLOCK_MONOTONIC));
+}
+
 void Server::drain_publisher(MonoNs now) {
   const std::uint64_t published = publisher_.published();
   if (!cursor_set_) {

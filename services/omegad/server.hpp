@@ -76,6 +76,9 @@ class Server {
 
   /// Runs until stop(); then closes every client.
   void run();
+  /// Sends every pair published since the last drain to the watchers now
+  /// (the sampler's wake-up); the periodic drain remains the fallback.
+  void drain_now();
   /// Thread-safe and async-signal-safe.
   void stop() noexcept;
 

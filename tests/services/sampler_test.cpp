@@ -1,9 +1,11 @@
 // The sampling thread on the simulated rig, in-process: it publishes every
-// pair, allocates nothing while it runs, and takes a calibration from the
-// mailbox at its next pair.
+// pair and wakes the server for each, allocates nothing while it runs, and
+// takes a calibration from the mailbox at its next pair.
 #include "omegad/sampler.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <thread>
@@ -46,6 +48,9 @@ TEST(Sampler, PublishesEveryPairWithoutAllocating) {
   rig.bring_up();
   auto publisher = std::make_unique<Publisher>();
   Sampler sampler(config, rig, pipeline_for(config), *publisher);
+  const int wake = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  ASSERT_GE(wake, 0);
+  sampler.set_wake_fd(wake);
   sampler.start(false);
   wait_for_progress(sampler, 20);
   const std::uint64_t before = test::allocation_count();
@@ -53,8 +58,13 @@ TEST(Sampler, PublishesEveryPairWithoutAllocating) {
   wait_for_progress(sampler, from + 100);
   const std::uint64_t allocations = test::allocation_count() - before;
   sampler.stop();
-  EXPECT_EQ(allocations, 0u) << "over 100 pairs: trigger, bus, drivers, pipeline, publisher";
+  EXPECT_EQ(allocations, 0u)
+      << "over 100 pairs: trigger, bus, drivers, pipeline, publisher, wake-up";
   EXPECT_EQ(publisher->published(), sampler.progress()) << "one entry per pair";
+  std::uint64_t wakes = 0;
+  ASSERT_EQ(read(wake, &wakes, sizeof wakes), static_cast<ssize_t>(sizeof wakes));
+  EXPECT_EQ(wakes, sampler.progress()) << "one wake-up of the server per pair";
+  close(wake);
   PublishedSample latest;
   ASSERT_TRUE(publisher->latest(latest));
   EXPECT_NE(latest.flags & kFlagSimulated, 0u);
