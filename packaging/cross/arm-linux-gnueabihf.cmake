@@ -6,6 +6,9 @@ set(CMAKE_SYSTEM_NAME Linux)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 set(CMAKE_C_COMPILER arm-linux-gnueabihf-gcc)
 set(CMAKE_CXX_COMPILER arm-linux-gnueabihf-g++)
+# GCC notes on 32-bit ARM that passing std::span by value changed in GCC 7.1:
+# true and irrelevant, since everything here is built by one GCC 12.
+set(CMAKE_CXX_FLAGS_INIT -Wno-psabi)
 # Debian's multiarch layout: the target's libraries and CMake packages live in
 # /usr/lib/arm-linux-gnueabihf beside the build machine's; this makes find_package and
 # find_library look there.
