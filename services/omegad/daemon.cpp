@@ -544,6 +544,9 @@ void block_daemon_signals() {
   sigaddset(&mask, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &mask, nullptr);
   signal(SIGPIPE, SIG_IGN);
+  // A file-size limit (LimitFSIZE=, ulimit -f) must end a recording with
+  // EFBIG and a log line, not kill the service.
+  signal(SIGXFSZ, SIG_IGN);
 }
 
 int run_daemon(Config config, const DaemonOptions& options, std::shared_ptr<spdlog::logger> log) {

@@ -70,10 +70,18 @@ void RecordingWriter::write_all(const std::string& bytes) {
     const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
+      const int error = errno;
+      // Never write again: a later attempt, once the disk had room, would
+      // write this buffer from its start after the part already on the disk
+      // and leave a broken line in the middle of the file. Closed now, the
+      // file ends at most in one cut line, which the reader ignores.
+      ::close(fd_);
+      fd_ = -1;
+      buffer_.clear();
       throw RecordingError(fmt::format(
           "writing {} failed: {}; the rows written before are intact (free space on that disk, "
           "or record elsewhere)",
-          path_, std::strerror(errno)));
+          path_, std::strerror(error)));
     }
     done += static_cast<std::size_t>(n);
   }

@@ -6,11 +6,14 @@
 // calibration; a path the daemon cannot create stops start-up with the reason.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <bit>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -139,6 +142,42 @@ TEST(DaemonRecord, ACalibrationReloadStartsANewFileWithTheNewCalibration) {
   for (std::size_t i = 1; i < seqs.size(); ++i) {
     ASSERT_EQ(seqs[i], seqs[i - 1] + 1) << "a gap or an overlap at row " << i;
   }
+}
+
+TEST(DaemonRecord, ADiskThatRefusesDataEndsTheRecordingAndTheDaemonServesOn) {
+  test::TempDir dir;
+  test::DaemonProcess daemon(dir,
+                             test::SimConfig().set("record", "file", dir.file("run.csv")).text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  // The daemon's own file-size limit stands for a full disk: its writes fail
+  // (EFBIG) once the recording reaches 64 KiB, less than a second of pairs.
+  const rlimit limit{64 * 1024, 64 * 1024};
+  ASSERT_EQ(prlimit(daemon.pid(), RLIMIT_FSIZE, &limit, nullptr), 0) << std::strerror(errno);
+  test::LineClient control(daemon.socket());
+  json record;
+  for (int i = 0; i < 50; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    record = control.request(R"({"cmd":"status"})", "STATUS")["record"];
+    if (record.contains("error")) break;
+  }
+  ASSERT_TRUE(record.contains("error")) << record.dump() << daemon.log();
+  EXPECT_EQ(record["active"], false);
+  EXPECT_THAT(record["error"].get<std::string>(), HasSubstr("File too large"));
+  EXPECT_THAT(daemon.log(), HasSubstr("recording stopped: "));
+  // It serves on: a watcher still gets fresh pairs.
+  test::LineClient watcher(daemon.socket());
+  ASSERT_FALSE(watcher.request(R"({"cmd":"watch"})", "WATCH").is_null());
+  int received = 0;
+  for (int i = 0; i < 20; ++i) received += watcher.read_class("OMEGA").is_null() ? 0 : 1;
+  EXPECT_EQ(received, 20);
+  EXPECT_FALSE(daemon.exited());
+  EXPECT_EQ(daemon.terminate().code, 0) << daemon.log();
+  // What reached the disk is whole lines: it replays.
+  RecordingReader reader(dir.file("run.csv"));
+  RecordedPair row;
+  std::uint64_t rows = 0;
+  while (reader.next(row)) ++rows;
+  EXPECT_GT(rows, 10u);
 }
 
 TEST(DaemonRecord, APathThatCannotBeCreatedStopsStartUpAndSaysWhy) {
