@@ -45,12 +45,13 @@ int run_with_stdin(const std::vector<std::string>& argv, const std::string& stdi
 /// takes of a moving body or of the wrong pose are refused and retried.
 CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
                              const std::string& pose_set, std::int64_t seed,
-                             const std::vector<std::string>& extra_args, std::string& transcript) {
+                             const std::vector<std::string>& extra_args, std::string& transcript,
+                             double pose_hold_s = 2.0) {
   const std::string calibration = dir.file("calibration.toml");
   SimConfig config;
   config.set("simulation", "profile", "poses")
       .set("simulation", "pose_set", pose_set)
-      .set("simulation", "pose_hold_s", 2.0)
+      .set("simulation", "pose_hold_s", pose_hold_s)
       .set("simulation", "pose_move_s", 0.5)
       .set("simulation", "sensor_errors", "uncalibrated")
       .set("simulation", "seed", seed)
@@ -167,24 +168,31 @@ TEST(CalibrateGuided, InPlaneRecoversTheArmPlaneOfEachChip) {
   TempDir dir;
   constexpr std::int64_t kSeed = 12;
   std::string transcript;
-  const CalibrationRecord record = run_guided(dir, "plane", "plane", kSeed, {}, transcript);
+  // Long holds: a take that ends as the body starts to turn passes the
+  // stillness test with up to ~2.5 mg of bias, which this design amplifies
+  // (below); the rarer such takes, the steadier the check.
+  const CalibrationRecord record =
+      run_guided(dir, "plane", "plane", kSeed, {}, transcript, /*pose_hold_s=*/6.0);
   EXPECT_THAT(transcript, HasSubstr("Pose 5 of 5: set the arm at -45 degrees"));
   EXPECT_EQ(record.method, CalibrationMethod::kInPlane);
   const auto errors =
       sim::draw_rig_errors(sim::ErrorSigmas::uncalibrated(), static_cast<std::uint64_t>(kSeed));
   // The five angles span the arm's X-Z plane only: the fit must be right for
   // any arm angle in that plane (X and Z) within the span it was taken over,
-  // not only at the five it saw. (Beyond +-45 degrees it extrapolates, and
-  // the poses' noise grows with the distance.)
+  // not only at the five it saw. The design is ill-conditioned by
+  // construction (X's reading only spans cos 45 to 1 g, so its scale and
+  // offset are hard to tell apart): a pose average off by 1-2 mg, as a take
+  // on a loaded machine can be, moves the fit by up to 10 mg. The chips'
+  // own errors are 30-60 mg, so 12 mg still fails an unfitted or wrong map.
   for (std::size_t s = 0; s < 2; ++s) {
     for (const double angle_deg : {40.0, 15.0, -10.0, -37.0}) {
       const Vec3 f = in_plane_reference_mps2(angle_deg * kDegToRad);
       const Vec3 raw = chip_reading(errors[s].accel, f);
       const Vec3 corrected = record.set.accel[s].apply(raw);
       EXPECT_GT((raw - f).norm(), 0.02 * kStandardGravity);
-      EXPECT_LT(std::abs(corrected.x() - f.x()), 4e-3 * kStandardGravity)
+      EXPECT_LT(std::abs(corrected.x() - f.x()), 12e-3 * kStandardGravity)
           << "sensor " << s + 1 << " at " << angle_deg;
-      EXPECT_LT(std::abs(corrected.z() - f.z()), 4e-3 * kStandardGravity)
+      EXPECT_LT(std::abs(corrected.z() - f.z()), 12e-3 * kStandardGravity)
           << "sensor " << s + 1 << " at " << angle_deg;
     }
   }
