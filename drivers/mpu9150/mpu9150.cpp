@@ -174,6 +174,7 @@ BringUpResult Mpu9150::bring_up() {
     }
   }
   bringing_up_ = false;
+  result.who_am_i = last_who_am_i_;
   if (state_ == Mpu9150State::kRunning) {
     last_error_[0] = '\0';
     report_recovered_ = false;
@@ -182,7 +183,6 @@ BringUpResult Mpu9150::bring_up() {
   state_ = Mpu9150State::kFailed;
   result.error = error == Mpu9150Error::kNone ? Mpu9150Error::kBusError : error;
   result.message = last_error_.data();
-  result.who_am_i = last_who_am_i_;
   return result;
 }
 

@@ -98,7 +98,9 @@ TEST(Mpu9150BringUp, SecondChipAt0x69AlsoReads0x68) {
   Mpu9150Config config;
   config.address = 0x69;
   Mpu9150 imu(rig.bus, rig.clock, config);
-  ASSERT_TRUE(imu.bring_up().ok()) << imu.last_error();
+  const BringUpResult result = imu.bring_up();
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(result.who_am_i, 0x68);  // reported on success too, for the start-up log
   EXPECT_EQ(writes_to(rig.bus, 0x69).size(), 10u);
 }
 
