@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds and runs every test in the given build directory (default: build):
-# the unit and end-to-end tests under CTest, then, in a native build on an
-# x86_64 machine, the Linux backends against a real kernel in a virtual
+# the unit and end-to-end tests under CTest, then, in a native build without
+# sanitizers on an x86_64 machine, the Linux backends against a real kernel in a virtual
 # machine (tests/kernel/run-kernel-test.sh, docs/testing.md).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -10,7 +10,12 @@ shift || true
 "$here/build.sh" "$dir" "$@"
 ctest --test-dir "$dir" --output-on-failure -j"$(nproc)"
 if [ -x "$dir/tests/kernel/omega_kernel_test" ]; then
-  if [ "$(uname -m)" = x86_64 ]; then
+  if grep -q '^OMEGA_SANITIZE:BOOL=ON' "$dir/CMakeCache.txt"; then
+    # Its timings (strobe widths, edge spacing) are the kernel's, not the
+    # code's; sanitized binaries in an emulated machine miss them for reasons
+    # of their own. The plain build runs it.
+    echo "kernel test: not run on a sanitizer build; run-tests.sh on a plain build runs it"
+  elif [ "$(uname -m)" = x86_64 ]; then
     "$here/../../tests/kernel/run-kernel-test.sh" "$dir"
   else
     echo "kernel test: not run on $(uname -m): its guest is Debian's x86_64 kernel; on a Pi with" \

@@ -112,7 +112,9 @@ TEST(KernelGpio, GpioInEdgesArriveStampedAndNoneIsLost) {
   MonotonicClock clock;
   TriggerSpec spec;
   spec.mode = TriggerMode::kGpioIn;
-  spec.period_ns = 40'000'000;
+  // No expected period: a late writer thread must not read as a lost edge.
+  // Every edge made is then counted below, and the kernel loses none.
+  spec.period_ns = 0;
   spec.edge = GpioEdge::kRising;
   spec.line = line_named("edge");
   auto trigger = make_trigger(spec, clock);
