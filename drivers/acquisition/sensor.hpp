@@ -20,6 +20,10 @@ enum class SensorReadStatus : std::uint8_t {
   kFailed,     ///< the transfer failed; counted by the sensor
   kNotReady,   ///< the sensor is being reset or reconfigured; no data this cycle
   kRecovered,  ///< read OK, first one after a reset/reconfigure
+  /// The transfer worked but brought the sample already read (no new sample
+  /// since: a stuck chip, or reads faster than it samples). Not data for this
+  /// cycle: used as new, a repeated sample would be silently wrong.
+  kStale,
 };
 
 class Sensor {

@@ -102,6 +102,7 @@ AcquireResult SyncAcquisition::next(SamplePair& out) noexcept {
         break;
       case SensorReadStatus::kFailed: bump(read_failures_[i]); break;
       case SensorReadStatus::kNotReady: bump(not_ready_[i]); break;
+      case SensorReadStatus::kStale: bump(stale_[i]); break;
     }
     if (usable(status[i])) {
       out.raw[i] = reads[i].raw;
@@ -143,6 +144,7 @@ AcquisitionCounters SyncAcquisition::counters() const noexcept {
   for (std::size_t i = 0; i < 2; ++i) {
     c.read_failures[i] = read_failures_[i].load(kRelaxed);
     c.not_ready[i] = not_ready_[i].load(kRelaxed);
+    c.stale[i] = stale_[i].load(kRelaxed);
   }
   c.recoveries = recoveries_.load(kRelaxed);
   c.timeouts = timeouts_.load(kRelaxed);

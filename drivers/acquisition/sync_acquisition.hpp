@@ -65,6 +65,7 @@ struct AcquisitionCounters {
   std::uint64_t sensor_faults = 0;               ///< pairs flagged kPairSensorFault
   std::array<std::uint64_t, 2> read_failures{};  ///< per sensor: reads that returned kFailed
   std::array<std::uint64_t, 2> not_ready{};      ///< per sensor: reads that returned kNotReady
+  std::array<std::uint64_t, 2> stale{};          ///< per sensor: reads that returned kStale
   std::uint64_t recoveries = 0;                  ///< reads that returned kRecovered
   std::uint64_t timeouts = 0;                    ///< next() calls that saw no tick in time
   std::uint64_t trigger_errors = 0;              ///< next() calls that saw the trigger fail
@@ -105,6 +106,7 @@ class SyncAcquisition {
   Counter sensor_faults_{0};
   std::array<Counter, 2> read_failures_{};
   std::array<Counter, 2> not_ready_{};
+  std::array<Counter, 2> stale_{};
   Counter recoveries_{0};
   Counter timeouts_{0};
   Counter trigger_errors_{0};

@@ -199,6 +199,7 @@ Mpu9150::StepResult Mpu9150::step() noexcept {
       enter(Mpu9150State::kRunning);
       consecutive_failures_ = 0;
       have_previous_block_ = false;
+      repeats_ = 0;
       backoff_ns_ = 0;
       if (recovering_) {
         recovering_ = false;
@@ -241,6 +242,7 @@ Mpu9150::StepResult Mpu9150::step_reset() noexcept {
   // All registers return to their reset values: the magnetometer read shape
   // and the data-ready comparison start afresh.
   have_previous_block_ = false;
+  repeats_ = 0;
   enter(Mpu9150State::kResetWait, clock_.now() + reg::kResetDelayNs);
   return StepResult::kWait;
 }
@@ -468,16 +470,19 @@ SensorReadStatus Mpu9150::read(SensorRead& out) noexcept {
     return SensorReadStatus::kFailed;
   }
   consecutive_failures_ = 0;
-  if (config_.data_ready_check) {
-    if ((block[0] & reg::kIntDataRdy) == 0) ++counters_.data_ready_misses;
-  } else if (have_previous_block_ &&
-             std::equal(block.begin(), block.end(), previous_block_.begin())) {
-    ++counters_.data_ready_misses;
-  }
+  const bool data_ready = !config_.data_ready_check || (block[0] & reg::kIntDataRdy) != 0;
+  parse_block(block, out);  // also clears the FSYNC latch, which is no sample data
+  // Without DATA_RDY a repeat of the previous read bit for bit is a sample
+  // already seen (noise makes two real samples differ). The latch bit is left
+  // out: a stuck chip may still latch strobes.
+  const bool repeated = !config_.data_ready_check && have_previous_block_ &&
+                        std::equal(block.begin(), block.end(), previous_block_.begin());
   std::copy(block.begin(), block.end(), previous_block_.begin());
   have_previous_block_ = true;
-
-  parse_block(block, out);
+  repeats_ = repeated ? repeats_ + 1 : 0;
+  if (!data_ready || repeated) ++counters_.data_ready_misses;
+  const bool frozen = config_.repeats_before_stale != 0 && repeats_ >= config_.repeats_before_stale;
+  if (!data_ready || frozen) return SensorReadStatus::kStale;
   ++counters_.reads;
   if (report_recovered_) {
     report_recovered_ = false;

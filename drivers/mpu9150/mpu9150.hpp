@@ -81,6 +81,13 @@ struct Mpu9150Config {
   /// repeat the previous read bit for bit is counted as a data-ready miss
   /// (sensor noise makes that practically impossible for two real samples).
   bool data_ready_check = false;
+  /// Without data_ready_check: from this many consecutive reads that repeat
+  /// the previous one bit for bit, the output is taken as frozen and each
+  /// repeat is returned as kStale, not as new data, until the data moves
+  /// again. A real chip's noise makes even one repeat practically
+  /// impossible; three in a row is a stuck chip. Every repeat is counted in
+  /// data_ready_misses. 0: never stale (a noise-free simulated signal).
+  std::uint32_t repeats_before_stale = 3;
   bool int_active_low = false;  ///< INT_PIN_CFG INT_LEVEL
   bool int_open_drain = false;  ///< INT_PIN_CFG INT_OPEN
   bool int_latched = false;     ///< INT_PIN_CFG LATCH_INT_EN (false: 50 us pulse)
@@ -266,6 +273,7 @@ class Mpu9150 final : public Sensor {
   MonoNs backoff_ns_ = 0;
   std::size_t next_check_ = 0;
   std::uint8_t last_who_am_i_ = 0;
+  std::uint32_t repeats_ = 0;  ///< consecutive reads equal to the one before
   std::array<std::uint8_t, kI2cMaxBlock> block_{};
   std::array<std::uint8_t, kI2cMaxBlock> previous_block_{};
   bool have_previous_block_ = false;

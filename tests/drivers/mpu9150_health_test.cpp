@@ -101,7 +101,11 @@ TEST(Mpu9150Health, ChipResetMidRunIsNoticedAndReconfigured) {
 }
 
 TEST(Mpu9150Health, NackStormRaisesCountersAndRecoversWhenItStops) {
-  Rig rig;
+  // A noise-free constant signal repeats itself, which a real chip never
+  // does: without this every read after the third would be stale.
+  Mpu9150Config config;
+  config.repeats_before_stale = 0;
+  Rig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok());
   run_cycles(rig.imu, rig.clock, 10, kCycle);
   const std::uint64_t transfers_before = rig.bus.transfers_to(0x68);
@@ -174,10 +178,18 @@ TEST(Mpu9150Health, StaleDataIsCountedAsDataReadyMisses) {
   run_cycles(rig.imu, rig.clock, 100, kCycle);
   EXPECT_EQ(rig.imu.counters().data_ready_misses, 0u);
   rig.chip.set_stuck_output(true);
-  run_cycles(rig.imu, rig.clock, 100, kCycle);
+  const LoopStats stuck = run_cycles(rig.imu, rig.clock, 100, kCycle);
   // The first read still sees the sample taken just before the fault; the
-  // next 99 are byte-identical (no strobes, so the FSYNC bit stays 0).
+  // next 99 are byte-identical. From the third repeat on (the default
+  // repeats_before_stale) none is passed on as new data.
   EXPECT_EQ(rig.imu.counters().data_ready_misses, 99u);
+  EXPECT_EQ(stuck.stale, 97u);
+  EXPECT_EQ(stuck.ok, 3u);
+  rig.chip.set_stuck_output(false);
+  // Data again from the chip's next sample on.
+  const LoopStats after = run_cycles(rig.imu, rig.clock, 10, kCycle);
+  EXPECT_GE(after.ok, 9u);
+  EXPECT_EQ(after.ok + after.stale, 10u);
 }
 
 TEST(Mpu9150Health, DataReadyCheckCountsReadsFasterThanTheChip) {
@@ -190,9 +202,11 @@ TEST(Mpu9150Health, DataReadyCheckCountsReadsFasterThanTheChip) {
   run_cycles(rig.imu, rig.clock, 100, kCycle);
   // At the chip's own rate every read finds a new sample.
   EXPECT_EQ(rig.imu.counters().data_ready_misses, 0u);
-  // Reading at 1 kHz a chip sampling at 500 Hz: every other read finds nothing new.
+  // Reading at 1 kHz a chip sampling at 500 Hz: every other read finds
+  // nothing new, and says so rather than passing the old sample on as new.
   const LoopStats fast = run_cycles(rig.imu, rig.clock, 1000, kCycle / 2);
-  EXPECT_EQ(fast.ok, 1000u);  // the data is still valid, only not new
+  EXPECT_NEAR(static_cast<double>(fast.stale), 500.0, 1.0);
+  EXPECT_EQ(fast.ok + fast.stale, 1000u);
   EXPECT_NEAR(static_cast<double>(rig.imu.counters().data_ready_misses), 500.0, 1.0);
 }
 

@@ -100,7 +100,11 @@ TEST(Mpu9150Sampling, SaturationComesFromTheSignal) {
 }
 
 TEST(Mpu9150Sampling, FsyncTagIsSetExactlyOnTheSampleAfterAStrobe) {
-  Rig rig;
+  // A noise-free constant signal repeats itself, which a real chip never
+  // does: without this every read after the third would be stale.
+  Mpu9150Config config;
+  config.repeats_before_stale = 0;
+  Rig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok());
   SensorRead read;
   // A few untagged samples.
@@ -129,7 +133,11 @@ TEST(Mpu9150Sampling, FsyncTagIsSetExactlyOnTheSampleAfterAStrobe) {
 }
 
 TEST(Mpu9150Sampling, PinHeldHighTagsEverySample) {
-  Rig rig;
+  // A noise-free constant signal repeats itself, which a real chip never
+  // does: without this every read after the third would be stale.
+  Mpu9150Config config;
+  config.repeats_before_stale = 0;
+  Rig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok());
   rig.chip.set_fsync_level(true);
   SensorRead read;

@@ -67,6 +67,7 @@ struct LoopStats {
   std::uint64_t failed = 0;
   std::uint64_t not_ready = 0;
   std::uint64_t recovered = 0;
+  std::uint64_t stale = 0;
   MonoNs longest_service_ns = 0;
 };
 
@@ -80,6 +81,7 @@ inline LoopStats run_cycles(Mpu9150& sensor, ManualClock& clock, int cycles, Mon
       case SensorReadStatus::kFailed: ++stats.failed; break;
       case SensorReadStatus::kNotReady: ++stats.not_ready; break;
       case SensorReadStatus::kRecovered: ++stats.recovered; break;
+      case SensorReadStatus::kStale: ++stats.stale; break;
     }
     const MonoNs before_service = clock.now();
     sensor.service();
