@@ -11,6 +11,7 @@ target_sources(omega_service PRIVATE
   omegad/calibration_file.cpp
   omegad/config.cpp
   omegad/daemon.cpp
+  omegad/fault_schedule.cpp
   omegad/listen_socket.cpp
   omegad/logging.cpp
   omegad/notifier.cpp

@@ -401,6 +401,50 @@ void read_log(const toml::table* t, LogConfig& c, Errors& e) {
   r.number("repeat_interval_s", c.repeat_interval_s, 0.0, 3600.0, " seconds");
 }
 
+constexpr std::size_t kMaxSimFaults = 64;
+
+/// [[simulation.faults]]: an array of tables, each with kind and at_s required.
+void read_faults(TableReader& parent, std::vector<SimFault>& out, Errors& e) {
+  const toml::node* node = parent.raw("faults");
+  if (node == nullptr) return;
+  const auto* array = node->as_array();
+  if (array == nullptr || array->size() > kMaxSimFaults) {
+    parent.wrong(*node, "faults",
+                 fmt::format("at most {} [[simulation.faults]] tables, each with kind, sensor, "
+                             "at_s and for_s",
+                             kMaxSimFaults));
+    return;
+  }
+  for (std::size_t i = 0; i < array->size(); ++i) {
+    const toml::node& item = *array->get(i);
+    const std::string name = fmt::format("simulation.faults[{}]", i);
+    const auto* table = item.as_table();
+    if (table == nullptr) {
+      e.add(item.source(), name, "not a table; write each fault as a [[simulation.faults]] table");
+      continue;
+    }
+    for (const char* required : {"kind", "at_s"}) {
+      if (!table->contains(required)) {
+        e.add(item.source(), fmt::format("{}.{}", name, required), "missing; it is required");
+      }
+    }
+    SimFault fault;
+    TableReader r(table, name, e);
+    r.choice("kind", fault.kind,
+             {{"nack", SimFaultKind::kNack},
+              {"timeout", SimFaultKind::kTimeout},
+              {"reset", SimFaultKind::kReset},
+              {"vanish", SimFaultKind::kVanish},
+              {"stuck", SimFaultKind::kStuck},
+              {"saturate", SimFaultKind::kSaturate},
+              {"fsync", SimFaultKind::kFsync}});
+    r.integer("sensor", fault.sensor, 1, 2, " (sensor 1 or 2)");
+    r.number("at_s", fault.at_s, 0.0, 1e6, " seconds after start-up");
+    r.number("for_s", fault.for_s, 0.0, 1e6, " seconds");
+    out.push_back(fault);
+  }
+}
+
 void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
   TableReader r(t, "simulation", e);
   r.choice("profile", c.profile,
@@ -427,6 +471,7 @@ void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
   r.number("stall_trigger_at_s", c.stall_trigger_at_s, 0.0, 1e6,
            " seconds after start (0 = never)");
   r.number("stall_trigger_for_s", c.stall_trigger_for_s, 0.0, 1e6, " seconds");
+  read_faults(r, c.faults, e);
 }
 
 const toml::node* node_at(const toml::table& root, std::string_view table, std::string_view key) {
@@ -615,6 +660,18 @@ std::string_view to_string(SimErrors errors) noexcept {
     case SimErrors::kNoise: return "noise";
     case SimErrors::kNone: return "none";
     case SimErrors::kUncalibrated: return "uncalibrated";
+  }
+  return "?";
+}
+std::string_view to_string(SimFaultKind kind) noexcept {
+  switch (kind) {
+    case SimFaultKind::kNack: return "nack";
+    case SimFaultKind::kTimeout: return "timeout";
+    case SimFaultKind::kReset: return "reset";
+    case SimFaultKind::kVanish: return "vanish";
+    case SimFaultKind::kStuck: return "stuck";
+    case SimFaultKind::kSaturate: return "saturate";
+    case SimFaultKind::kFsync: return "fsync";
   }
   return "?";
 }

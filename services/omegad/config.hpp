@@ -134,6 +134,26 @@ struct LogConfig {
 /// through the pivot. Sensor 1 sits at sensor1_radius_m from the pivot on the
 /// arm (body position (-r, 0, 0): X points towards the pivot), sensor 2 at
 /// sensor 1 + estimator.baseline_m.
+/// A fault the simulated rig injects (docs/reliability.md): what, on which
+/// sensor, when and for how long.
+enum class SimFaultKind : std::uint8_t {
+  kNack,      ///< the sensor's address is not acknowledged: a NACK storm
+  kTimeout,   ///< every transfer to the sensor times out after holding the bus 1 ms
+  kReset,     ///< a brown-out: the chip's registers back to their reset values (instant)
+  kVanish,    ///< the sensor is gone from the bus, then back power-cycled
+  kStuck,     ///< the data registers repeat the same sample
+  kSaturate,  ///< a shock of 20 g on the sensor's X axis: the accelerometer clips
+  kFsync,     ///< the FSYNC wire is broken: strobes are not latched
+};
+std::string_view to_string(SimFaultKind kind) noexcept;
+
+struct SimFault {
+  SimFaultKind kind = SimFaultKind::kNack;
+  int sensor = 2;      ///< 1 or 2
+  double at_s = 0.0;   ///< after start-up
+  double for_s = 0.0;  ///< how long it lasts (ignored for "reset")
+};
+
 struct SimulationConfig {
   /// "pendulum": the article's swinging arm. "poses": the body held still in
   /// a cycle of pose_count orientations drawn from seed, pose_hold_s each and
@@ -163,6 +183,8 @@ struct SimulationConfig {
   /// timer would; what the watchdog is for.
   double stall_trigger_at_s = 0.0;
   double stall_trigger_for_s = 0.0;
+  /// [[simulation.faults]]: faults on the sensors and the bus, in any order.
+  std::vector<SimFault> faults;
 };
 
 struct Config {

@@ -393,18 +393,32 @@ void Daemon::report(MonoNs now) {
   const std::uint64_t misaligned = c.misaligned_pairs - last_counters_.misaligned_pairs;
   const std::uint64_t missed = c.missed_ticks - last_counters_.missed_ticks;
   const std::uint64_t recoveries = c.recoveries - last_counters_.recoveries;
+  const std::uint64_t not_ready =
+      c.not_ready[0] + c.not_ready[1] - last_counters_.not_ready[0] - last_counters_.not_ready[1];
+  const std::uint64_t stale =
+      c.stale[0] + c.stale[1] - last_counters_.stale[0] - last_counters_.stale[1];
   std::vector<std::string> faults;
-  if (failed > 0) faults.push_back(plural(failed, "failed read", "failed reads"));
-  if (overruns > 0) faults.push_back(plural(overruns, "overrun", "overruns"));
-  if (misaligned > 0) faults.push_back(plural(misaligned, "misaligned pair", "misaligned pairs"));
-  if (missed > 0) faults.push_back(plural(missed, "missed tick", "missed ticks"));
-  if (recoveries > 0) faults.push_back(plural(recoveries, "sensor recovery", "sensor recoveries"));
+  // Which kinds of fault: a kind not seen in the last report is logged at
+  // once, a repeat of the same kinds only every log.repeat_interval_s.
+  std::string kinds;
+  auto note = [&faults, &kinds](std::uint64_t n, const char* one, const char* many) {
+    if (n == 0) return;
+    faults.push_back(plural(n, one, many));
+    kinds += one;
+  };
+  note(failed, "failed read", "failed reads");
+  note(not_ready, "read of a sensor being reset", "reads of a sensor being reset");
+  note(stale, "stale read", "stale reads");
+  note(overruns, "overrun", "overruns");
+  note(misaligned, "misaligned pair", "misaligned pairs");
+  note(missed, "missed tick", "missed ticks");
+  note(recoveries, "sensor recovery", "sensor recoveries");
   faults_summary_ = faults.empty()
                         ? "no faults"
                         : fmt::format("faults in {:.0f} s: {}", dt, fmt::join(faults, ", "));
   if (!faults.empty()) {
     std::uint64_t suppressed = 0;
-    if (repeats_.allow("faults", now, suppressed)) {
+    if (repeats_.allow(kinds, now, suppressed)) {
       SamplerSnapshot snap;
       std::string detail;
       if (sampler_->snapshot(snap)) {
@@ -479,6 +493,7 @@ ordered_json Daemon::status_json() const {
     sensor["address"] = fmt::format("0x{:02x}", config_.sensors.addresses[i]);
     sensor["read_failures"] = c.read_failures[i];
     sensor["not_ready"] = c.not_ready[i];
+    sensor["stale_reads"] = c.stale[i];
     if (have_snapshot) {
       const SensorSnapshot& n = snap.sensors[i];
       sensor["healthy"] = n.healthy != 0;
@@ -527,6 +542,23 @@ ordered_json Daemon::status_json() const {
   if (!realtime_.problems.empty()) s["realtime"]["problems"] = realtime_.problems;
   if (rig_->simulated()) {
     s["simulation"] = simulation_status(config_.simulation);
+    if (const FaultInjectingTrigger* faults = rig_->fault_schedule()) {
+      ordered_json list = ordered_json::array();
+      for (std::size_t i = 0; i < faults->fault_count(); ++i) {
+        const FaultProgress p = faults->progress(i);
+        static constexpr const char* kPhase[] = {"pending", "active", "cleared"};
+        ordered_json f = {{"kind", to_string(p.spec.kind)},
+                          {"sensor", p.spec.sensor},
+                          {"at_s", p.spec.at_s},
+                          {"for_s", p.spec.for_s},
+                          {"phase", kPhase[static_cast<int>(p.phase)]},
+                          {"ticks", p.ticks}};
+        if (p.applied_ns != 0) f["applied_mono_ns"] = p.applied_ns;
+        if (p.cleared_ns != 0) f["cleared_mono_ns"] = p.cleared_ns;
+        list.push_back(f);
+      }
+      s["simulation"]["faults"] = list;
+    }
   }
   return s;
 }

@@ -133,6 +133,12 @@ RigPlan plan_rig(const Config& config) {
     c.accel_range = config.sensors.accel_range;
     c.gyro_range = config.sensors.gyro_range;
     c.magnetometer = config.sensors.magnetometer;
+    // Simulated chips without noise repeat themselves while the body is
+    // still, which real ones never do: no repeat means a frozen output there.
+    if (config.sensors.source == SensorSource::kSimulated &&
+        config.simulation.sensor_errors == SimErrors::kNone) {
+      c.repeats_before_stale = 0;
+    }
     if (const std::string problem = validate(c); !problem.empty()) {
       throw RigError(fmt::format("sensor {} (0x{:02x}): {}", i + 1, c.address, problem));
     }
@@ -289,6 +295,7 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
     throw RigError(fmt::format("simulation: {}", error.what()));
   }
 
+  const MonoNs start_ns = clock.now();
   auto bus = std::make_unique<FakeI2cBus>(
       clock, FakeBusTiming{static_cast<std::uint32_t>(config.sensors.bus_khz) * 1000u, 0},
       config.sensors.bus);
@@ -296,9 +303,15 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
     FakeMpu9150Options options;
     // Two chips' clocks drift apart as real ones do; sensor 1 is the reference.
     options.clock_error_ppm = i == 0 ? 0.0 : s.clock_error_ppm;
-    chips_[i] = std::make_unique<FakeMpu9150>(clock, sources_[i].get(), options);
+    ImuSignalSource* source = sources_[i].get();
+    if (!s.faults.empty()) {
+      shockable_[i] = std::make_unique<ShockableSource>(*sources_[i]);
+      source = shockable_[i].get();
+    }
+    chips_[i] = std::make_unique<FakeMpu9150>(clock, source, options);
     bus->attach(config.sensors.addresses[i], *chips_[i]);
   }
+  FakeI2cBus* fake_bus = bus.get();
   bus_ = std::move(bus);
 
   if (config.trigger.mode == TriggerKind::kGpioOut) {
@@ -319,6 +332,16 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
     const MonoNs from = clock.now() + static_cast<MonoNs>(s.stall_trigger_at_s * 1e9);
     trigger_ = std::make_unique<StallingTrigger>(
         std::move(trigger_), clock, from, from + static_cast<MonoNs>(s.stall_trigger_for_s * 1e9));
+  }
+  if (!s.faults.empty()) {
+    FaultTargets targets{.bus = fake_bus,
+                         .chips = {chips_[0].get(), chips_[1].get()},
+                         .sources = {shockable_[0].get(), shockable_[1].get()},
+                         .addresses = config.sensors.addresses};
+    auto injecting = std::make_unique<FaultInjectingTrigger>(std::move(trigger_), clock, start_ns,
+                                                             s.faults, targets);
+    fault_schedule_ = injecting.get();
+    trigger_ = std::move(injecting);
   }
   description_ = fmt::format(
       "simulated: {}, sensor 1 at "

@@ -20,6 +20,7 @@
 #include "i2c/i2c_bus.hpp"
 #include "mpu9150/mpu9150.hpp"
 #include "omegad/config.hpp"
+#include "omegad/fault_schedule.hpp"
 
 namespace omega {
 class FakeMpu9150;
@@ -91,6 +92,10 @@ class SensorRig {
   [[nodiscard]] MonoNs sample_offset_ns() const noexcept { return sample_offset_ns_; }
   /// One line for the start-up log.
   [[nodiscard]] std::string describe() const;
+  /// The simulated rig's [[simulation.faults]] and their progress; null without.
+  [[nodiscard]] const FaultInjectingTrigger* fault_schedule() const noexcept {
+    return fault_schedule_;
+  }
 
  private:
   void build_simulated(const Config& config, const RigPlan& plan, Clock& clock);
@@ -104,10 +109,12 @@ class SensorRig {
   // outlive the bus that routes to them and the drivers that use it.
   std::shared_ptr<const sim::MotionProfile> motion_;
   std::array<std::unique_ptr<sim::SimulatedImuSource>, 2> sources_;
+  std::array<std::unique_ptr<ShockableSource>, 2> shockable_;  ///< with [[simulation.faults]]
   std::array<std::unique_ptr<FakeMpu9150>, 2> chips_;
   std::unique_ptr<I2cBus> bus_;
   std::array<std::unique_ptr<Mpu9150>, 2> sensors_;
   std::unique_ptr<Trigger> trigger_;
+  const FaultInjectingTrigger* fault_schedule_ = nullptr;  ///< inside trigger_, or null
   std::unique_ptr<SyncAcquisition> acquisition_;
 };
 

@@ -251,6 +251,15 @@ TEST(Reload, SighupReloadsTheCalibrationWithoutDroppingClients) {
   EXPECT_THAT(third["last_reload"]["message"].get<std::string>(),
               HasSubstr("keeping the previous calibration"));
   EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: " + file + ":3"));
+  // A file cut short, as a full disk or a copy interrupted leaves it.
+  const std::string whole = calibration_text(0.004, "rig A, cut short");
+  write_file(file, whole.substr(0, whole.size() / 2));
+  daemon.signal(SIGHUP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const json truncated = control.request(R"({"cmd":"status"})", "STATUS")["calibration"];
+  EXPECT_EQ(truncated["digest"], second["digest"]) << "the previous calibration stays";
+  EXPECT_EQ(truncated["last_reload"]["ok"], false);
+  EXPECT_THAT(truncated["last_reload"]["message"].get<std::string>(), HasSubstr(file));
   // A missing file too.
   std::filesystem::remove(file);
   daemon.signal(SIGHUP);
