@@ -245,3 +245,55 @@ TEST(Config, SectionThatIsNotATableIsRefused) {
 
 }  // namespace
 }  // namespace omega::service
+
+namespace omega::service {
+namespace {
+
+TEST(Config, SimulationFaultsAreReadInOrder) {
+  const ConfigResult result = parse_config(R"(
+[[simulation.faults]]
+kind = "vanish"
+sensor = 1
+at_s = 10
+for_s = 5.0
+
+[[simulation.faults]]
+kind = "reset"
+at_s = 2.5
+)",
+                                           "faults.toml");
+  ASSERT_TRUE(result.config.has_value()) << result.errors.front().to_string();
+  const std::vector<SimFault>& faults = result.config->simulation.faults;
+  ASSERT_EQ(faults.size(), 2u);
+  EXPECT_EQ(faults[0].kind, SimFaultKind::kVanish);
+  EXPECT_EQ(faults[0].sensor, 1);
+  EXPECT_DOUBLE_EQ(faults[0].at_s, 10.0);
+  EXPECT_DOUBLE_EQ(faults[0].for_s, 5.0);
+  EXPECT_EQ(faults[1].kind, SimFaultKind::kReset);
+  EXPECT_EQ(faults[1].sensor, 2);  // the default
+  EXPECT_DOUBLE_EQ(faults[1].for_s, 0.0);
+}
+
+TEST(Config, ABadSimulationFaultNamesItsIndexAndKey) {
+  const std::string unknown_kind =
+      only_error(parse_config("[[simulation.faults]]\nkind = \"brownout\"\nat_s = 1\n", "f.toml"));
+  EXPECT_NE(unknown_kind.find("f.toml:2"), std::string::npos) << unknown_kind;
+  EXPECT_NE(unknown_kind.find("simulation.faults[0].kind"), std::string::npos) << unknown_kind;
+  EXPECT_NE(unknown_kind.find("\"vanish\""), std::string::npos) << unknown_kind;
+
+  const std::string missing =
+      only_error(parse_config("[[simulation.faults]]\nkind = \"nack\"\n", "f.toml"));
+  EXPECT_NE(missing.find("simulation.faults[0].at_s"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("missing"), std::string::npos) << missing;
+
+  const std::string sensor = only_error(
+      parse_config("[[simulation.faults]]\nkind = \"nack\"\nat_s = 1\nsensor = 3\n", "f.toml"));
+  EXPECT_NE(sensor.find("simulation.faults[0].sensor"), std::string::npos) << sensor;
+
+  const std::string typo = only_error(
+      parse_config("[[simulation.faults]]\nkind = \"nack\"\nat_s = 1\nfor = 2\n", "f.toml"));
+  EXPECT_NE(typo.find("simulation.faults[0].for"), std::string::npos) << typo;
+}
+
+}  // namespace
+}  // namespace omega::service
