@@ -203,6 +203,7 @@ int main(int argc, char** argv) {
   posix_spawn_file_actions_adddup2(&actions, 1, 2);
   std::vector<std::string> args = {o.omegad,   "--config", config_path,
                                    "--socket", socket,     "--foreground"};
+  if (geteuid() == 0) args.push_back("--allow-root");  // a benchmark touches no hardware
   std::vector<char*> argv_spawn;
   for (auto& a : args) argv_spawn.push_back(a.data());
   argv_spawn.push_back(nullptr);

@@ -36,7 +36,10 @@ trap cleanup EXIT
 trap 'cleanup; exit 130' INT
 trap 'cleanup; exit 143' TERM
 
-"$omegad" --config "$src/config/sim.toml" --socket "$socket" --foreground >"$log" 2>&1 &
+# omegad refuses root unless told; simulated sensors touch no hardware.
+allow_root=()
+[ "$(id -u)" -ne 0 ] || allow_root=(--allow-root)
+"$omegad" --config "$src/config/sim.toml" --socket "$socket" --foreground "${allow_root[@]}" >"$log" 2>&1 &
 daemon_pid=$!
 
 # Wait for the socket (bring-up takes well under a second; allow a slow machine).

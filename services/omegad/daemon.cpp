@@ -581,6 +581,14 @@ void block_daemon_signals() {
   signal(SIGXFSZ, SIG_IGN);
 }
 
+std::string refuse_root(unsigned euid, bool allowed) {
+  if (euid != 0 || allowed) return {};
+  return "refusing to run as root: omegad serves a socket to local clients and needs no more than "
+         "the i2c and gpio groups (and LimitRTPRIO= for real-time scheduling). Run it as its own "
+         "user, as the package's unit does (User=omegad: systemctl start omegad), or as yourself "
+         "after usermod -aG i2c,gpio $USER; pass --allow-root to run as root anyway";
+}
+
 int run_daemon(Config config, const DaemonOptions& options, std::shared_ptr<spdlog::logger> log) {
   Daemon daemon(std::move(config), options, std::move(log));
   return daemon.run();

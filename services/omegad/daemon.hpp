@@ -20,6 +20,14 @@ namespace omega::service {
 /// that cannot work (a restart would not help); kExitFailure otherwise.
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitConfig = 78;  // EX_CONFIG, sysexits.h
+/// Started as root without --allow-root.
+inline constexpr int kExitNoPermission = 77;  // EX_NOPERM, sysexits.h
+
+/// Why omegad will not run as root, and what to do instead ("" when `euid`
+/// is not root or root is allowed). The daemon needs only the i2c and gpio
+/// groups, and RLIMIT_RTPRIO for real-time scheduling (the unit's
+/// LimitRTPRIO=): root would give a socket-facing process the whole machine.
+std::string refuse_root(unsigned euid, bool allowed);
 
 struct DaemonOptions {
   std::string release;

@@ -1,8 +1,9 @@
 // omegad: angular velocity from two MPU-9150 accelerometers, served over a
 // Unix socket. See docs/configuration.md and docs/protocol.md.
 #include <fmt/format.h>
-#include <CLI/CLI.hpp>
+#include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
 
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
   std::string check_file;
   bool foreground = false;
   bool version = false;
+  bool allow_root = false;
   app.add_option("-c,--config", config_file, "Configuration file (docs/configuration.md)")
       ->capture_default_str();
   app.add_option("-s,--socket", socket, "Socket path, overriding server.socket");
@@ -68,6 +70,8 @@ int main(int argc, char** argv) {
                  "Validate FILE, print what is wrong (file:line:column: key: problem), exit "
                  "0 if it is usable, 1 if not");
   app.add_flag("-V,--version", version, "Print the release and protocol version");
+  app.add_flag("--allow-root", allow_root,
+               "Run even as root (not recommended: it needs only the i2c and gpio groups)");
   CLI11_PARSE(app, argc, argv);
 
   if (version) {
@@ -75,6 +79,11 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (!check_file.empty()) return check_config(check_file);
+  if (const std::string refusal = omega::service::refuse_root(geteuid(), allow_root);
+      !refusal.empty()) {
+    std::fprintf(stderr, "omegad: %s\n", refusal.c_str());
+    return omega::service::kExitNoPermission;
+  }
 
   const omega::service::ConfigResult result = omega::service::load_config(config_file);
   if (!result.config) {

@@ -1,6 +1,7 @@
 // The configuration loader: every key typed and range-checked, unknown keys
 // refused, and each error naming file, line, key, the value and what is allowed.
 #include "omegad/config.hpp"
+#include "omegad/daemon.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -293,6 +294,15 @@ TEST(Config, ABadSimulationFaultNamesItsIndexAndKey) {
   const std::string typo = only_error(
       parse_config("[[simulation.faults]]\nkind = \"nack\"\nat_s = 1\nfor = 2\n", "f.toml"));
   EXPECT_NE(typo.find("simulation.faults[0].for"), std::string::npos) << typo;
+}
+
+TEST(Daemon, RootIsRefusedWithTheWayOut) {
+  const std::string refusal = refuse_root(0, false);
+  EXPECT_NE(refusal.find("refusing to run as root"), std::string::npos);
+  EXPECT_NE(refusal.find("User=omegad"), std::string::npos) << refusal;
+  EXPECT_NE(refusal.find("--allow-root"), std::string::npos) << refusal;
+  EXPECT_EQ(refuse_root(0, true), "");
+  EXPECT_EQ(refuse_root(1000, false), "");
 }
 
 }  // namespace

@@ -484,6 +484,25 @@ class OwnDaemon : public ::testing::Test {
   TempDir dir_;
 };
 
+TEST_F(OwnDaemon, RootIsRefusedUnlessAllowed) {
+  TempDir dir;
+  write_file(dir.file("c.toml"), SimConfig().text());
+  const std::vector<std::string> plain = {OMEGAD_BINARY, "--config",         dir.file("c.toml"),
+                                          "--socket",    dir.file("s.sock"), "--foreground"};
+  if (geteuid() == 0) {
+    const ExitStatus s = run_program(plain, dir.file("out"), dir.file("err"));
+    EXPECT_EQ(s.code, 77) << "EX_NOPERM";
+    EXPECT_THAT(read_file(dir.file("err")), HasSubstr("refusing to run as root"));
+    EXPECT_THAT(read_file(dir.file("err")), HasSubstr("--allow-root"));
+    EXPECT_FALSE(std::filesystem::exists(dir.file("s.sock"))) << "nothing was served";
+  } else {
+    // Not root: the same command starts, as every other test here shows;
+    // this one shows it for the command without --allow-root.
+    DaemonProcess daemon(dir, SimConfig().text());
+    EXPECT_TRUE(daemon.wait_ready()) << daemon.log();
+  }
+}
+
 TEST_F(OwnDaemon, SigtermStopsCleanly) {
   DaemonProcess daemon(dir_, SimConfig().text());
   ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
@@ -520,9 +539,10 @@ TEST_F(OwnDaemon, StaleSocketIsReplacedAndALiveOneIsRefused) {
   const std::string out = other.file("out");
   const std::string err = other.file("err");
   write_file(other.file("c.toml"), SimConfig().text());
-  const ExitStatus second = run_program(
-      {OMEGAD_BINARY, "--config", other.file("c.toml"), "--socket", path, "--foreground"}, out,
-      err);
+  const ExitStatus second =
+      run_program(with_root_flag({OMEGAD_BINARY, "--config", other.file("c.toml"), "--socket", path,
+                                  "--foreground"}),
+                  out, err);
   EXPECT_TRUE(second.exited);
   EXPECT_EQ(second.code, 1);
   EXPECT_THAT(read_file(err), HasSubstr(path + " is live: another process (pid " +
@@ -542,7 +562,7 @@ TEST_F(OwnDaemon, ConfigErrorsNameFileLineKeyAndValue) {
                                     "integer 1..1000"));
   EXPECT_THAT(text, HasSubstr(bad + ":4:1: server.max_clinets: unknown key (value 3)"));
   EXPECT_THAT(text, HasSubstr("did you mean \"max_clients\"?"));
-  s = run_program({OMEGAD_BINARY, "--config", bad, "--foreground"}, out, err);
+  s = run_program(with_root_flag({OMEGAD_BINARY, "--config", bad, "--foreground"}), out, err);
   EXPECT_EQ(s.code, 78) << "EX_CONFIG: a restart would not help";
   EXPECT_THAT(read_file(err), HasSubstr("sampling.rate_hz: 5000 given"));
   for (const char* shipped : {"/config/omegad.toml", "/config/sim.toml"}) {

@@ -184,7 +184,8 @@ TEST(SocketActivation, ServesTheSocketSystemdPassesAndLeavesItInPlace) {
   const std::string log = dir.file("omegad.log");
   // sh -c: $$ is the pid that exec keeps, so LISTEN_PID names omegad itself.
   const std::string command = "LISTEN_FDS=1 LISTEN_PID=$$ exec " + std::string(OMEGAD_BINARY) +
-                              " --config " + config + " --foreground";
+                              " --config " + config + " --foreground" +
+                              (geteuid() == 0 ? " --allow-root" : "");
   std::vector<char*> argv = {const_cast<char*>("/bin/sh"), const_cast<char*>("-c"),
                              const_cast<char*>(command.c_str()), nullptr};
   posix_spawn_file_actions_t actions;

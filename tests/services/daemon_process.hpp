@@ -89,6 +89,13 @@ struct ExitStatus {
   int signal = 0;
 };
 
+/// "--allow-root" when the tests run as root (as on CI machines), else nothing:
+/// omegad refuses root without it.
+inline std::vector<std::string> with_root_flag(std::vector<std::string> argv) {
+  if (geteuid() == 0) argv.emplace_back("--allow-root");
+  return argv;
+}
+
 /// Runs a program to completion, capturing stdout and stderr into files (one
 /// file, in order, when the paths are equal), with stdin from `stdin_path`
 /// when one is given.
@@ -169,8 +176,9 @@ class DaemonProcess {
     std::vector<char*> envp;
     for (auto& e : environment) envp.push_back(e.data());
     envp.push_back(nullptr);
-    const std::vector<std::string> argv = {OMEGAD_BINARY, "--config", config,
-                                           "--socket",    socket_,    "--foreground"};
+    std::vector<std::string> argv = {OMEGAD_BINARY, "--config", config,
+                                     "--socket",    socket_,    "--foreground"};
+    if (geteuid() == 0) argv.push_back("--allow-root");  // CI machines run tests as root
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);

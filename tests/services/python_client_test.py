@@ -26,7 +26,8 @@ class PythonClient(unittest.TestCase):
         cls.log = open(os.path.join(cls.dir, "omegad.log"), "w")
         cls.daemon = subprocess.Popen(
             [OMEGAD, "--config", os.path.join(SOURCE, "config", "sim.toml"), "--socket",
-             cls.socket, "--foreground"], stdout=cls.log, stderr=subprocess.STDOUT)
+             cls.socket, "--foreground"] + (["--allow-root"] if os.geteuid() == 0 else []),
+            stdout=cls.log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
             try:
