@@ -1,5 +1,6 @@
 #include "omegad/server.hpp"
 
+#include <poll.h>
 #include <sys/epoll.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
@@ -182,6 +183,7 @@ void Server::accept_clients() {
       return;
     }
     count_clients();
+    if (stats_.connected >= options_.max_clients) settle_hung_up();
     if (stats_.connected >= options_.max_clients) {
       refuse(fd);
       continue;
@@ -211,6 +213,21 @@ void Server::accept_clients() {
     reply(c, encode_version(options_.release));
     flush(c);
   }
+}
+
+void Server::settle_hung_up() {
+  // Clients that hung up since the last epoll round still count until their
+  // event is handled: a burst of short connections would refuse newcomers
+  // for places already free. Their remaining requests are answered as usual.
+  for (auto& [id, client] : clients_) {
+    if (client->closed) continue;
+    pollfd p{client->fd, POLLRDHUP, 0};
+    if (::poll(&p, 1, 0) == 1 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0) {
+      on_client_event(
+          *client, EPOLLIN | EPOLLRDHUP | ((p.revents & (POLLHUP | POLLERR)) != 0 ? EPOLLHUP : 0u));
+    }
+  }
+  count_clients();
 }
 
 void Server::refuse(int fd) {

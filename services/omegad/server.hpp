@@ -93,6 +93,7 @@ class Server {
   };
 
   void accept_clients();
+  void settle_hung_up();
   void refuse(int fd);
   void on_client_event(Client& client, std::uint32_t events);
   void read_requests(Client& client);
