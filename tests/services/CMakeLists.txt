@@ -26,6 +26,7 @@ if(OMEGA_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 omega_add_binary_test(omegad_lifecycle_test daemon_lifecycle_test.cpp)
 omega_add_binary_test(omegad_faults_test daemon_faults_test.cpp)
+omega_add_binary_test(omegad_abuse_test daemon_abuse_test.cpp)
 
 # The Python client, against the real daemon. Without python3 the test is
 # still registered, and fails saying why: it must never silently vanish.
