@@ -19,6 +19,7 @@ option(OMEGA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(OMEGA_BUILD_TESTS "Build the test suite" ON)
 option(OMEGA_BUILD_E2E_TESTS "Build the end-to-end tests, which start omegad and omegactl" ON)
 option(OMEGA_BUILD_BENCH "Build the benchmarks" ON)
+option(OMEGA_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
 
 include(cmake/Dependencies.cmake)
 include(cmake/Warnings.cmake)
@@ -38,6 +39,17 @@ if(OMEGA_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(OMEGA_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "OMEGA_BUILD_FUZZERS needs clang (CXX=clang++): libFuzzer is clang's; "
+                        "packaging/scripts/run-fuzz.sh configures it")
+  endif()
+  # Every library instrumented for coverage and checked by ASan and UBSan;
+  # only the fuzz targets link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(src)
 add_subdirectory(drivers)
 add_subdirectory(services)
@@ -48,6 +60,9 @@ if(OMEGA_BUILD_TESTS)
 endif()
 if(OMEGA_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(OMEGA_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 include(cmake/Packaging.cmake)

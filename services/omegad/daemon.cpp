@@ -109,7 +109,6 @@ class Daemon {
   std::uint64_t seen_progress_ = 0;
   MonoNs progress_changed_ns_ = 0;
   MonoNs last_report_ns_ = 0;
-  std::uint64_t last_report_pairs_ = 0;
   std::uint64_t last_report_messages_ = 0;
   double pair_rate_hz_ = 0.0;
   double message_rate_hz_ = 0.0;
