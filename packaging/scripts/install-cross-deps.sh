@@ -16,14 +16,4 @@ if ! dpkg --print-foreign-architectures | grep -qx "$arch"; then
   "${as_root[@]}" dpkg --add-architecture "$arch"
   "${as_root[@]}" apt-get update -qq
 fi
-missing=()
-for pkg in "${wanted[@]}"; do
-  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
-done
-if [ ${#missing[@]} -eq 0 ]; then
-  echo "cross dependencies for $arch: all present"
-  exit 0
-fi
-echo "cross dependencies for $arch: installing ${missing[*]}"
-"${as_root[@]}" apt-get update -qq
-DEBIAN_FRONTEND=noninteractive "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+exec "$(dirname "$0")/apt-ensure.sh" "cross dependencies for $arch" "${wanted[@]}"

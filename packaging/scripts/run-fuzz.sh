@@ -11,17 +11,7 @@ build=${1:-build-fuzz}
 seconds=${2:-60}
 targets=(request config calibration recording)
 
-wanted=(clang libclang-rt-14-dev)
-missing=()
-for pkg in "${wanted[@]}"; do
-  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "fuzz: installing ${missing[*]}"
-  as_root=()
-  [ "$(id -u)" -eq 0 ] || as_root=(sudo)
-  DEBIAN_FRONTEND=noninteractive "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+"$src/packaging/scripts/apt-ensure.sh" fuzz clang libclang-rt-14-dev
 
 CXX=clang++ cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DOMEGA_BUILD_FUZZERS=ON -DOMEGA_BUILD_TESTS=OFF -DOMEGA_BUILD_BENCH=OFF >/dev/null

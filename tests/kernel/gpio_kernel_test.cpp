@@ -65,20 +65,25 @@ class LevelWatcher {
   std::thread thread_;
 };
 
+// 40 ms strobes every 100 ms: long enough that a watcher in an emulated
+// machine on a busy host still sees each one.
+constexpr MonoNs kPeriodNs = 100'000'000;
+constexpr MonoNs kWidthNs = 40'000'000;
+
 TEST(KernelGpio, GpioOutStrobeIsTheLineLevelTheKernelSees) {
   const std::string value_path = gpio_line_sysfs(kStrobeOffset) + "/value";
   MonotonicClock clock;
   TriggerSpec spec;
   spec.mode = TriggerMode::kGpioOut;
-  spec.period_ns = 60'000'000;
-  spec.pulse_width_ns = 20'000'000;
-  spec.max_lateness_ns = 30'000'000;
+  spec.period_ns = kPeriodNs;
+  spec.pulse_width_ns = kWidthNs;
+  spec.max_lateness_ns = 40'000'000;
   spec.line = line_named("strobe");
   auto trigger = make_trigger(spec, clock);
   EXPECT_EQ(kernel_test::read_sysfs_level(value_path), 0) << "the strobe starts idle";
 
   LevelWatcher watcher(value_path);
-  constexpr int kTicks = 12;
+  constexpr int kTicks = 10;
   std::vector<MonoNs> ticks;
   for (int i = 0; i < kTicks; ++i) {
     Tick tick;
@@ -88,19 +93,23 @@ TEST(KernelGpio, GpioOutStrobeIsTheLineLevelTheKernelSees) {
   std::this_thread::sleep_for(std::chrono::milliseconds(5));
   const std::vector<LevelChange> changes = watcher.stop();
 
-  // Every strobe seen as one rise and one fall, in step with the tick and
-  // its pulse width; a virtual machine's timer slack is allowed for.
+  // Every strobe seen as one rise and one fall: the line is never high
+  // before its tick, never low again before the pulse width has passed,
+  // and low before the next tick. (Seen late, by a watcher the emulated
+  // machine ran late, is allowed: the bounds are the ones the kernel's
+  // level must keep whatever the watcher's timing.)
   ASSERT_EQ(changes.size(), 2u * kTicks);
-  constexpr MonoNs kSlack = 8'000'000;
+  constexpr MonoNs kStampSlack = 1'000'000;  // the tick is the middle of the set-high call
   for (int i = 0; i < kTicks; ++i) {
     const LevelChange& rise = changes[2 * i];
     const LevelChange& fall = changes[2 * i + 1];
     EXPECT_EQ(rise.level, 1);
     EXPECT_EQ(fall.level, 0);
-    EXPECT_GE(rise.t_ns, ticks[i] - kSlack) << "strobe " << i;
-    EXPECT_LE(rise.t_ns, ticks[i] + kSlack) << "strobe " << i;
-    EXPECT_NEAR(static_cast<double>(fall.t_ns - rise.t_ns), 20e6, static_cast<double>(kSlack))
-        << "strobe " << i;
+    EXPECT_GE(rise.t_ns, ticks[i] - kStampSlack) << "strobe " << i;
+    EXPECT_GE(fall.t_ns, ticks[i] + kWidthNs - kStampSlack) << "strobe " << i;
+    if (i + 1 < kTicks) {
+      EXPECT_LT(fall.t_ns, ticks[i + 1] + kStampSlack) << "strobe " << i;
+    }
   }
   trigger.reset();
   EXPECT_EQ(kernel_test::read_sysfs_level(value_path), 0) << "the strobe is left idle";

@@ -25,25 +25,25 @@ test_binary="$build/tests/kernel/omega_kernel_test"
   exit 1
 }
 
-as_root=()
-[ "$(id -u)" -eq 0 ] || as_root=(sudo)
-
 # The kernel Debian ships now: its ABI name and its package version.
-abi=$(apt-cache depends linux-image-amd64 | awk '/Depends: linux-image-/ {sub("linux-image-", "", $2); print $2; exit}')
-[ -n "$abi" ] || { echo "kernel test: apt knows no linux-image-amd64; run apt-get update" >&2; exit 1; }
+current_abi() {
+  apt-cache depends linux-image-amd64 2>/dev/null |
+    awk '/Depends: linux-image-/ {sub("linux-image-", "", $2); print $2; exit}'
+}
+abi=$(current_abi)
+if [ -z "$abi" ]; then  # a machine whose package lists were never fetched
+  as_root=()
+  [ "$(id -u)" -eq 0 ] || as_root=(sudo)
+  "${as_root[@]}" apt-get update -qq
+  abi=$(current_abi)
+fi
+[ -n "$abi" ] || { echo "kernel test: apt knows no linux-image-amd64 even after apt-get update" >&2; exit 1; }
 version=$(apt-cache policy "linux-image-$abi" | awk '/Candidate:/ {print $2}')
 series=$(echo "$abi" | cut -d. -f1,2)
 echo "kernel test: Linux $abi ($version)"
 
-wanted=(qemu-system-x86 busybox-static kmod cpio "linux-headers-$abi")
-missing=()
-for pkg in "${wanted[@]}"; do
-  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q 'install ok installed' || missing+=("$pkg")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "kernel test: installing ${missing[*]}"
-  DEBIAN_FRONTEND=noninteractive "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+"$src/packaging/scripts/apt-ensure.sh" "kernel test" qemu-system-x86 busybox-static kmod cpio \
+  "linux-headers-$abi"
 
 mkdir -p "$work"
 cd "$work"
