@@ -90,6 +90,17 @@ long rss_kib(pid_t pid) {
   return -1;
 }
 
+/// Open file descriptors of a process: a leak shows as growth over a run.
+long open_fds(pid_t pid) {
+  std::error_code ec;
+  long n = 0;
+  for (auto it = std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec);
+       !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+    ++n;
+  }
+  return ec ? -1 : n;
+}
+
 int connect_to(const std::string& path) {
   const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
   sockaddr_un addr{};
@@ -104,6 +115,39 @@ int connect_to(const std::string& path) {
 
 bool send_all(int fd, const std::string& text) {
   return write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+}
+
+/// The daemon's own counts, from one STATUS on a fresh connection.
+struct DaemonCounts {
+  std::int64_t ticks = -1, pairs = -1, missed_ticks = -1, overruns = -1, messages_dropped = -1;
+};
+
+std::int64_t number_after(const std::string& text, const char* key);
+
+DaemonCounts daemon_counts(const std::string& socket) {
+  DaemonCounts c;
+  const int fd = connect_to(socket);
+  if (fd < 0) return c;
+  send_all(fd, "{\"cmd\":\"status\"}\n");
+  std::string got;
+  char buf[8192];
+  timeval tv{2, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;) {
+    got.append(buf, static_cast<std::size_t>(n));
+    const std::size_t at = got.find("\"class\":\"STATUS\"");
+    if (at != std::string::npos && got.find('\n', at) != std::string::npos) {
+      const std::string status = got.substr(at);
+      c.ticks = number_after(status, "\"ticks\":");
+      c.pairs = number_after(status, "\"pairs\":");
+      c.missed_ticks = number_after(status, "\"missed_ticks\":");
+      c.overruns = number_after(status, "\"overruns\":");
+      c.messages_dropped = number_after(status, "\"messages_dropped\":");
+      break;
+    }
+  }
+  close(fd);
+  return c;
 }
 
 /// Waits until omegad answers a get with an OMEGA (its first estimate).
@@ -246,6 +290,9 @@ int main(int argc, char** argv) {
   const std::int64_t start = mono_ns() + 1'000'000'000;
   const std::int64_t end = start + static_cast<std::int64_t>(o.seconds * 1e9);
   double cpu_start = -1.0;
+  long rss_start = -1;
+  long fds_start = -1;
+  DaemonCounts counts_start;
   std::vector<double> latency_us;
   std::vector<double> jitter_us;
   std::vector<double> software_us;  ///< second read done -> client 0 has the line
@@ -254,7 +301,12 @@ int main(int argc, char** argv) {
   std::vector<epoll_event> events(static_cast<std::size_t>(o.clients));
   char buf[65536];
   for (std::int64_t now = mono_ns(); now < end; now = mono_ns()) {
-    if (cpu_start < 0.0 && now >= start) cpu_start = cpu_seconds(pid);
+    if (cpu_start < 0.0 && now >= start) {
+      cpu_start = cpu_seconds(pid);
+      rss_start = rss_kib(pid);
+      fds_start = open_fds(pid);
+      counts_start = daemon_counts(socket);
+    }
     const int n = epoll_wait(epoll_fd, events.data(), static_cast<int>(events.size()), 100);
     for (int e = 0; e < n; ++e) {
       Client& c = clients[events[static_cast<std::size_t>(e)].data.u64];
@@ -298,6 +350,8 @@ int main(int argc, char** argv) {
   }
   const double cpu_used = cpu_seconds(pid) - cpu_start;
   const long rss_clients = rss_kib(pid);
+  const long fds_end = open_fds(pid);
+  const DaemonCounts counts_end = daemon_counts(socket);
   std::uint64_t received = 0;
   std::uint64_t lost = 0;
   for (Client& c : clients) {
@@ -324,6 +378,17 @@ int main(int argc, char** argv) {
       o.seconds, latency.p50, latency.p99, latency.max, software.p50, software.p99, software.max,
       jitter.p50, jitter.p99, jitter.max, 100.0 * cpu_used / o.seconds, rss_idle, rss_clients,
       static_cast<unsigned long long>(received), static_cast<unsigned long long>(lost));
+  // The soak figures (docs/reliability.md): over the measured span.
+  std::printf(
+      "over the span: %lld ticks, %lld pairs, %lld ticks lost, %lld overruns (deadline misses), "
+      "%lld messages dropped by the server; RSS %ld KiB at its start, %ld KiB at its end; "
+      "%ld open fds at its start, %ld at its end\n",
+      static_cast<long long>(counts_end.ticks - counts_start.ticks),
+      static_cast<long long>(counts_end.pairs - counts_start.pairs),
+      static_cast<long long>(counts_end.missed_ticks - counts_start.missed_ticks),
+      static_cast<long long>(counts_end.overruns - counts_start.overruns),
+      static_cast<long long>(counts_end.messages_dropped - counts_start.messages_dropped),
+      rss_start, rss_clients, fds_start, fds_end);
   const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
   if (!clean) std::fprintf(stderr, "omegad did not stop cleanly (status %d)\n", status);
   return clean ? 0 : 1;
