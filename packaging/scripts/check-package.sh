@@ -19,7 +19,10 @@ expected=$(cmake -L -N "$build" 2>/dev/null | sed -n 's/^OMEGA_DEB_ARCH:STRING=/
 for lib in libgpiod libi2c libspdlog libsystemd libtomlplusplus; do
   case $depends in *"$lib"*) ;; *) fail "Depends lacks $lib (dpkg-shlibdeps did not run?): $depends" ;; esac
 done
-dpkg-deb --ctrl-tarfile "$deb" | tar -tf - | grep -q conffiles || fail "no conffiles: /etc/omegad/omegad.toml would be overwritten on upgrade"
+# Listed first, then searched: under pipefail, grep -q leaving early can
+# kill tar with SIGPIPE mid-listing and fail the pipeline on a good package.
+control_files=$(dpkg-deb --ctrl-tarfile "$deb" | tar -tf -)
+grep -qx './conffiles' <<<"$control_files" || fail "no conffiles: /etc/omegad/omegad.toml would be overwritten on upgrade"
 
 [ "$install" = --install ] || exit 0
 [ "$arch" = "$(dpkg --print-architecture)" ] || fail "cannot install a $arch package on $(dpkg --print-architecture)"
