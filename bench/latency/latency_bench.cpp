@@ -124,29 +124,38 @@ struct DaemonCounts {
 
 std::int64_t number_after(const std::string& text, const char* key);
 
-DaemonCounts daemon_counts(const std::string& socket) {
-  DaemonCounts c;
+/// Sends one request on a fresh connection and returns the first whole line
+/// of `cls` from the reply ("" if none came within timeout_s).
+std::string request_line(const std::string& socket, const char* request, const char* cls,
+                         long timeout_s) {
   const int fd = connect_to(socket);
-  if (fd < 0) return c;
-  send_all(fd, "{\"cmd\":\"status\"}\n");
+  if (fd < 0) return {};
+  send_all(fd, request);
+  const std::string marker = std::string("\"class\":\"") + cls + "\"";
   std::string got;
+  std::string line;
   char buf[8192];
-  timeval tv{2, 0};
+  timeval tv{timeout_s, 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;) {
+  for (ssize_t n; line.empty() && (n = read(fd, buf, sizeof buf)) > 0;) {
     got.append(buf, static_cast<std::size_t>(n));
-    const std::size_t at = got.find("\"class\":\"STATUS\"");
-    if (at != std::string::npos && got.find('\n', at) != std::string::npos) {
-      const std::string status = got.substr(at);
-      c.ticks = number_after(status, "\"ticks\":");
-      c.pairs = number_after(status, "\"pairs\":");
-      c.missed_ticks = number_after(status, "\"missed_ticks\":");
-      c.overruns = number_after(status, "\"overruns\":");
-      c.messages_dropped = number_after(status, "\"messages_dropped\":");
-      break;
-    }
+    const std::size_t at = got.find(marker);
+    const std::size_t end = at == std::string::npos ? at : got.find('\n', at);
+    if (end != std::string::npos) line = got.substr(at, end - at);
   }
   close(fd);
+  return line;
+}
+
+DaemonCounts daemon_counts(const std::string& socket) {
+  DaemonCounts c;
+  const std::string status = request_line(socket, "{\"cmd\":\"status\"}\n", "STATUS", 2);
+  if (status.empty()) return c;
+  c.ticks = number_after(status, "\"ticks\":");
+  c.pairs = number_after(status, "\"pairs\":");
+  c.missed_ticks = number_after(status, "\"missed_ticks\":");
+  c.overruns = number_after(status, "\"overruns\":");
+  c.messages_dropped = number_after(status, "\"messages_dropped\":");
   return c;
 }
 
@@ -155,22 +164,7 @@ bool wait_ready(const std::string& socket, pid_t pid, double timeout_s) {
   const std::int64_t until = mono_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
   while (mono_ns() < until) {
     if (waitpid(pid, nullptr, WNOHANG) == pid) return false;
-    const int fd = connect_to(socket);
-    if (fd >= 0) {
-      send_all(fd, "{\"cmd\":\"get\"}\n");
-      std::string got;
-      char buf[4096];
-      timeval tv{1, 0};
-      setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-      for (ssize_t n; (n = read(fd, buf, sizeof buf)) > 0;) {
-        got.append(buf, static_cast<std::size_t>(n));
-        if (got.find("\"class\":\"OMEGA\"") != std::string::npos) {
-          close(fd);
-          return true;
-        }
-      }
-      close(fd);
-    }
+    if (!request_line(socket, "{\"cmd\":\"get\"}\n", "OMEGA", 1).empty()) return true;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return false;
