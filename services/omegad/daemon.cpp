@@ -545,13 +545,9 @@ ordered_json Daemon::status_json() const {
       ordered_json list = ordered_json::array();
       for (std::size_t i = 0; i < faults->fault_count(); ++i) {
         const FaultProgress p = faults->progress(i);
-        static constexpr const char* kPhase[] = {"pending", "active", "cleared"};
-        ordered_json f = {{"kind", to_string(p.spec.kind)},
-                          {"sensor", p.spec.sensor},
-                          {"at_s", p.spec.at_s},
-                          {"for_s", p.spec.for_s},
-                          {"phase", kPhase[static_cast<int>(p.phase)]},
-                          {"ticks", p.ticks}};
+        ordered_json f = {
+            {"kind", to_string(p.spec.kind)}, {"sensor", p.spec.sensor},     {"at_s", p.spec.at_s},
+            {"for_s", p.spec.for_s},          {"phase", to_string(p.phase)}, {"ticks", p.ticks}};
         if (p.applied_ns != 0) f["applied_mono_ns"] = p.applied_ns;
         if (p.cleared_ns != 0) f["cleared_mono_ns"] = p.cleared_ns;
         list.push_back(f);

@@ -1,5 +1,7 @@
 #include "omegad/fault_schedule.hpp"
 
+#include <limits>
+
 #include "i2c/fake_i2c_bus.hpp"
 #include "mpu9150/fake_mpu9150.hpp"
 
@@ -16,7 +18,20 @@ MonoNs seconds_to_ns(double s) {
   return static_cast<MonoNs>(s * 1e9);
 }
 
+/// A fault knob's count meaning "until switched off" (FakeI2cBus and
+/// FakeMpu9150 count in transfers and strobes).
+constexpr std::uint32_t kUntilOff = std::numeric_limits<std::uint32_t>::max();
+
 }  // namespace
+
+std::string_view to_string(FaultPhase phase) noexcept {
+  switch (phase) {
+    case FaultPhase::kPending: return "pending";
+    case FaultPhase::kActive: return "active";
+    case FaultPhase::kCleared: return "cleared";
+  }
+  return "?";
+}
 
 ImuSample ShockableSource::sample(MonoNs t) {
   ImuSample s = inner_.sample(t);
@@ -46,10 +61,8 @@ void FaultInjectingTrigger::switch_fault(const Slot& slot, bool on) noexcept {
   FakeI2cBus& bus = *targets_.bus;
   FakeMpu9150& chip = *targets_.chips[i];
   switch (slot.spec.kind) {
-    case SimFaultKind::kNack: bus.nack_address(address, on ? FakeI2cBus::kUntilCleared : 0); break;
-    case SimFaultKind::kTimeout:
-      bus.timeout(address, on ? FakeI2cBus::kUntilCleared : 0, kTimeoutHoldNs);
-      break;
+    case SimFaultKind::kNack: bus.nack_address(address, on ? kUntilOff : 0); break;
+    case SimFaultKind::kTimeout: bus.timeout(address, on ? kUntilOff : 0, kTimeoutHoldNs); break;
     case SimFaultKind::kReset:
       if (on) chip.brown_out();
       break;
@@ -62,7 +75,7 @@ void FaultInjectingTrigger::switch_fault(const Slot& slot, bool on) noexcept {
       break;
     case SimFaultKind::kStuck: chip.set_stuck_output(on); break;
     case SimFaultKind::kSaturate: targets_.sources[i]->set_shock(on); break;
-    case SimFaultKind::kFsync: chip.miss_strobes(on ? FakeI2cBus::kUntilCleared : 0); break;
+    case SimFaultKind::kFsync: chip.miss_strobes(on ? kUntilOff : 0); break;
   }
 }
 

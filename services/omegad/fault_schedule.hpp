@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <string_view>
 #include <vector>
 
 #include "clock/clock.hpp"
@@ -37,6 +38,8 @@ class ShockableSource final : public ImuSignalSource {
 };
 
 enum class FaultPhase : std::uint8_t { kPending, kActive, kCleared };
+/// "pending", "active", "cleared".
+std::string_view to_string(FaultPhase phase) noexcept;
 
 /// One fault's progress, readable from any thread.
 struct FaultProgress {

@@ -163,41 +163,36 @@ void report_figure(const char* what, double seconds) {
 // then resets (100 ms) and waits for the gyro start-up (60 ms): the bound.
 constexpr double kRecoveryBoundS = 1.3;
 
-TEST(Faults, NackStormOnOneAddress) {
-  const FaultRun run = run_fault("nack", 2, 2.0, 1.0, 2.0);
+/// A fault that makes one sensor unusable while it lasts (its transfers
+/// fail): every pair of it flagged and accounted for, one recovery, and the
+/// recovery time within the bound. Returns the run for what else to check.
+FaultRun expect_recovers_from(const std::string& kind, int sensor, double for_s,
+                              const char* figure) {
+  FaultRun run = run_fault(kind, sensor, 2.0, for_s, 2.0);
   expect_served_throughout(run);
-  expect_faults_accounted(run, 2);
-  EXPECT_GE(run.unusable(2), run.fault["ticks"].get<std::uint64_t>())
-      << "every pair of the storm is unusable";
-  EXPECT_GT(run.sensor(2)["bad_transfers"].get<std::uint64_t>(), 8u);
-  EXPECT_EQ(run.sensor(2)["recoveries"], 1);
-  EXPECT_EQ(run.status["acquisition"]["recoveries"], 1);
+  expect_faults_accounted(run, sensor);
+  EXPECT_GE(run.unusable(sensor), run.fault["ticks"].get<std::uint64_t>())
+      << "every pair of the fault is unusable";
+  EXPECT_EQ(run.sensor(sensor)["recoveries"], 1);
   const double recovery = run.recovery_s("fault");
-  report_figure("nack storm, recovery after it ends", recovery);
+  report_figure(figure, recovery);
   EXPECT_LT(recovery, kRecoveryBoundS);
+  return run;
+}
+
+TEST(Faults, NackStormOnOneAddress) {
+  const FaultRun run = expect_recovers_from("nack", 2, 1.0, "nack storm, recovery after it ends");
+  EXPECT_GT(run.sensor(2)["bad_transfers"].get<std::uint64_t>(), 8u);
+  EXPECT_EQ(run.status["acquisition"]["recoveries"], 1);
   EXPECT_THAT(run.log, ::testing::HasSubstr("sensor recovery"));
 }
 
 TEST(Faults, BusTimeouts) {
-  const FaultRun run = run_fault("timeout", 1, 2.0, 1.0, 2.0);
-  expect_served_throughout(run);
-  expect_faults_accounted(run, 1);
-  EXPECT_GE(run.unusable(1), run.fault["ticks"].get<std::uint64_t>());
-  EXPECT_EQ(run.sensor(1)["recoveries"], 1);
-  const double recovery = run.recovery_s("fault");
-  report_figure("bus timeouts, recovery after they end", recovery);
-  EXPECT_LT(recovery, kRecoveryBoundS);
+  expect_recovers_from("timeout", 1, 1.0, "bus timeouts, recovery after they end");
 }
 
 TEST(Faults, SensorGoneForFiveSecondsAndBackPowerCycled) {
-  const FaultRun run = run_fault("vanish", 2, 2.0, 5.0, 2.0);
-  expect_served_throughout(run);
-  expect_faults_accounted(run, 2);
-  EXPECT_GE(run.unusable(2), run.fault["ticks"].get<std::uint64_t>());
-  EXPECT_EQ(run.sensor(2)["recoveries"], 1);
-  const double recovery = run.recovery_s("fault");
-  report_figure("sensor back after 5 s away, recovery", recovery);
-  EXPECT_LT(recovery, kRecoveryBoundS);
+  expect_recovers_from("vanish", 2, 5.0, "sensor back after 5 s away, recovery");
 }
 
 TEST(Faults, SensorResetMidRunLosesItsConfiguration) {
