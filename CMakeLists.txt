@@ -16,6 +16,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(OMEGA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(OMEGA_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(OMEGA_BUILD_TESTS "Build the test suite" ON)
 option(OMEGA_BUILD_E2E_TESTS "Build the end-to-end tests, which start omegad and omegactl" ON)
 option(OMEGA_BUILD_BENCH "Build the benchmarks" ON)
@@ -37,6 +38,19 @@ if(OMEGA_SANITIZE)
   # -g1: line tables, all a report needs, at a fraction of -g's build time.
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -g1)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(OMEGA_SANITIZE_THREAD)
+  if(OMEGA_SANITIZE)
+    message(FATAL_ERROR "OMEGA_SANITIZE_THREAD and OMEGA_SANITIZE exclude each other: "
+                        "ThreadSanitizer cannot share a process with AddressSanitizer; "
+                        "configure two build directories")
+  endif()
+  # -O1 and -g1 for the reasons above. -Werror=tsan is GCC's refusal of
+  # std::atomic_thread_fence, which ThreadSanitizer does not model: the code
+  # has none, and must not gain one.
+  add_compile_options(-fsanitize=thread -O1 -g1)
+  add_link_options(-fsanitize=thread)
 endif()
 
 if(OMEGA_BUILD_FUZZERS)

@@ -10,7 +10,7 @@ shift || true
 "$here/build.sh" "$dir" "$@"
 ctest --test-dir "$dir" --output-on-failure -j"$(nproc)"
 if [ -x "$dir/tests/kernel/omega_kernel_test" ]; then
-  if grep -q '^OMEGA_SANITIZE:BOOL=ON' "$dir/CMakeCache.txt"; then
+  if grep -Eq '^OMEGA_SANITIZE(_THREAD)?:BOOL=ON' "$dir/CMakeCache.txt"; then
     # Its timings (strobe widths, edge spacing) are the kernel's, not the
     # code's; sanitized binaries in an emulated machine miss them for reasons
     # of their own. The plain build runs it.

@@ -1,11 +1,17 @@
 // Single-writer seqlocks: the sampling thread publishes without locks, without
 // allocation and without system calls; readers retry if they raced a write.
 //
-// The payload is copied word by word through std::atomic_ref with relaxed
-// ordering, bracketed by the version counter's release/acquire fences (the
-// construction of Boehm, "Can seqlocks get along with programming language
-// memory models?", 2012), so a racing read is a retry, never undefined
-// behaviour, and thread sanitizers see no data race.
+// The payload is copied word by word through std::atomic_ref, so a racing
+// read is a retry, never undefined behaviour. The ordering the version
+// counter needs is carried by the words themselves, not by standalone fences
+// (Boehm, "Can seqlocks get along with programming language memory models?",
+// 2012, section 4): the writer's word stores are releases, so a reader that
+// sees any new word also sees the odd version stored before it; the reader's
+// word loads are acquires, so its second look at the version comes after
+// them. ThreadSanitizer models acquire and release on atomics but not fences,
+// so this form is also the one it can check. On x86 these are plain moves; on
+// the Pi's ARMv8 they are ldar/stlr, a few cycles each for a payload of tens of
+// words.
 #pragma once
 
 #include <array>
@@ -31,9 +37,8 @@ class SeqlockCell {
     std::memcpy(words.data(), static_cast<const void*>(&value), sizeof(T));
     const std::uint64_t v = version_.load(std::memory_order_relaxed);
     version_.store(v + 1, std::memory_order_relaxed);  // odd: a write is in progress
-    std::atomic_thread_fence(std::memory_order_release);
     for (std::size_t i = 0; i < kWords; ++i) {
-      std::atomic_ref<std::uint64_t>(words_[i]).store(words[i], std::memory_order_relaxed);
+      std::atomic_ref<std::uint64_t>(words_[i]).store(words[i], std::memory_order_release);
     }
     version_.store(v + 2, std::memory_order_release);
   }
@@ -47,9 +52,8 @@ class SeqlockCell {
       if ((before & 1u) != 0) continue;
       std::array<std::uint64_t, kWords> words;
       for (std::size_t i = 0; i < kWords; ++i) {
-        words[i] = std::atomic_ref<const std::uint64_t>(words_[i]).load(std::memory_order_relaxed);
+        words[i] = std::atomic_ref<const std::uint64_t>(words_[i]).load(std::memory_order_acquire);
       }
-      std::atomic_thread_fence(std::memory_order_acquire);
       if (version_.load(std::memory_order_relaxed) == before) {
         std::memcpy(static_cast<void*>(&out), words.data(), sizeof(T));
         return true;

@@ -21,7 +21,7 @@ endfunction()
 omega_add_binary_test(omegad_e2e_test daemon_e2e_test.cpp)
 # GCC 12 at -O1 with the sanitizers calls std::regex's own internals
 # maybe-uninitialized, a known false positive of that warning there.
-if(OMEGA_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+if((OMEGA_SANITIZE OR OMEGA_SANITIZE_THREAD) AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(omegad_e2e_test PRIVATE -Wno-maybe-uninitialized)
 endif()
 omega_add_binary_test(omegad_lifecycle_test daemon_lifecycle_test.cpp)
