@@ -10,7 +10,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
 #include <toml++/toml.h>
+
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +22,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -27,6 +32,16 @@
 extern char** environ;
 
 namespace omega::test {
+
+/// The first sanitizer report in a log, or "" if there is none.
+inline std::string sanitizer_report(const std::string& log) {
+  constexpr std::array<std::string_view, 4> kMarkers = {
+      "WARNING: ThreadSanitizer", "ERROR: AddressSanitizer", "ERROR: LeakSanitizer",
+      "runtime error:"};  // UndefinedBehaviorSanitizer
+  std::size_t first = std::string::npos;
+  for (const std::string_view marker : kMarkers) first = std::min(first, log.find(marker));
+  return first == std::string::npos ? std::string() : log.substr(first, 4000);
+}
 
 /// A fresh directory under the system's temporary directory, removed at the end.
 class TempDir {
@@ -197,6 +212,14 @@ class DaemonProcess {
     if (pid_ > 0 && !reaped_) {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
+    }
+    // In a sanitizer build a report in the daemon would not fail the test on
+    // its own: ThreadSanitizer carries on after one, and a daemon ended here
+    // by SIGKILL leaves no exit code to look at. Its log tells.
+    if (pid_ > 0) {
+      if (const std::string report = sanitizer_report(log()); !report.empty()) {
+        ADD_FAILURE() << "a sanitizer reported in omegad (log " << log_ << "):\n" << report;
+      }
     }
   }
   DaemonProcess(const DaemonProcess&) = delete;
