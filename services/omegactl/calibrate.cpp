@@ -31,7 +31,6 @@ namespace {
 using nlohmann::json;
 
 constexpr double kG = kStandardGravity;
-constexpr double kRadToDeg = 1.0 / kDegToRad;
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);

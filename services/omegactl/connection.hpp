@@ -50,6 +50,9 @@ struct Reply {
   std::string line;
 };
 
+/// How long a command waits for the daemon's answer to one request.
+inline constexpr int kReplyTimeoutMs = 3000;
+
 /// Reads until a message of class `cls` arrives, skipping others; an ERROR
 /// from the daemon throws with its message. Throws, naming the class, the
 /// socket and the wait, after timeout_ms or once *stop (set by a signal

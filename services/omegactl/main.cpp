@@ -10,6 +10,7 @@
 #include <deque>
 #include <nlohmann/json.hpp>
 
+#include "omega/types.hpp"
 #include "omegactl/calibrate.hpp"
 #include "omegactl/connection.hpp"
 #include "omegactl/plot.hpp"
@@ -27,10 +28,9 @@ namespace {
 using nlohmann::json;
 using omega::ctl::await_class;
 using omega::ctl::Connection;
+using omega::kRadToDeg;
+using omega::ctl::kReplyTimeoutMs;
 using omega::ctl::Reply;
-
-constexpr int kReplyTimeoutMs = 3000;
-constexpr double kRadToDeg = 57.29577951308232;
 
 volatile std::sig_atomic_t g_stop = 0;
 

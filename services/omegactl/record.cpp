@@ -20,7 +20,6 @@ namespace omega::ctl {
 namespace {
 
 using nlohmann::json;
-constexpr int kReplyTimeoutMs = 3000;
 
 volatile std::sig_atomic_t g_record_stop = 0;
 void on_record_stop(int) {

@@ -5,12 +5,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "omega/types.hpp"
+
 namespace omega::ctl {
 namespace {
 
 using nlohmann::json;
-
-constexpr double kRadToDeg = 57.29577951308232;
 
 std::string number_or(const json& object, const char* key, const char* fallback = "-") {
   if (!object.contains(key)) return fallback;

@@ -20,8 +20,6 @@ using test::SensorModel;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-constexpr double kG = kStandardGravity;
-
 SixPositionReadings six_position_readings(const SensorModel& sensor, double magnitude) {
   return SixPositionReadings{
       sensor.read(Vec3::UnitX() * magnitude), sensor.read(-Vec3::UnitX() * magnitude),
@@ -54,8 +52,9 @@ std::string refusal(F&& call) {
 // ---- Without noise: the known scale, misalignment and bias come back exactly.
 
 TEST(SixPositionAccel, RecoversScaleMisalignmentAndBiasWithoutNoise) {
-  const SensorModel sensor = example_sensor(kG);  // biases of 0.2-0.4 m/s^2
-  const CalibrationFit fit = fit_six_position_accel(six_position_readings(sensor, kG));
+  const SensorModel sensor = example_sensor(kStandardGravity);  // biases of 0.2-0.4 m/s^2
+  const CalibrationFit fit =
+      fit_six_position_accel(six_position_readings(sensor, kStandardGravity));
   const AffineMap truth = sensor.correction();
   EXPECT_LT(max_abs_diff(fit.map.matrix, truth.matrix), 1e-9);
   EXPECT_LT(max_abs_diff(fit.map.offset, truth.offset), 1e-9);
@@ -70,8 +69,9 @@ TEST(SixPositionAccel, RecoversScaleMisalignmentAndBiasWithoutNoise) {
 }
 
 TEST(SixPositionAccel, CorrectsAsVInverseOfReadingMinusBiasNotTheArticlesEq26) {
-  const SensorModel sensor = example_sensor(kG);
-  const CalibrationFit fit = fit_six_position_accel(six_position_readings(sensor, kG));
+  const SensorModel sensor = example_sensor(kStandardGravity);
+  const CalibrationFit fit =
+      fit_six_position_accel(six_position_readings(sensor, kStandardGravity));
   const Vec3 truth(3.1, -7.4, 5.2);
   const Vec3 reading = sensor.read(truth);
   EXPECT_LT(max_abs_diff(fit.map.apply(reading), truth), 1e-9);
@@ -85,7 +85,7 @@ TEST(SixPositionAccel, CorrectsAsVInverseOfReadingMinusBiasNotTheArticlesEq26) {
 
 TEST(SixPositionAccel, LocalGravityScalesTheReferences) {
   const double local_g = 9.8123;
-  const SensorModel sensor = example_sensor(kG, 1);
+  const SensorModel sensor = example_sensor(kStandardGravity, 1);
   const CalibrationFit fit =
       fit_six_position_accel(six_position_readings(sensor, local_g), local_g);
   EXPECT_LT(max_abs_diff(fit.map.matrix, sensor.correction().matrix), 1e-9);
@@ -103,7 +103,7 @@ TEST(SixPositionGyro, RecoversScaleMisalignmentAndBiasWithoutNoise) {
 }
 
 TEST(FitAffine, BothModelsRecoverTheSensorFromArbitraryGravityPoses) {
-  const SensorModel sensor = example_sensor(kG, 1);
+  const SensorModel sensor = example_sensor(kStandardGravity, 1);
   const std::vector<Vec3> refs = gravity_poses(12, 7);
   std::vector<Vec3> reads;
   for (const Vec3& r : refs) reads.push_back(sensor.read(r));
@@ -130,25 +130,27 @@ TEST(FitAffine, ConditionNumberDoesNotDependOnTheUnit) {
   std::vector<Vec3> reads_g;
   for (const Vec3& r : refs) {
     reads.push_back(sensor.read(r));
-    refs_g.push_back(r / kG);
-    reads_g.push_back(reads.back() / kG);
+    refs_g.push_back(r / kStandardGravity);
+    reads_g.push_back(reads.back() / kStandardGravity);
   }
   const CalibrationFit si = fit_affine(refs, reads, FitModel::kSensorModel);
   const CalibrationFit g = fit_affine(refs_g, reads_g, FitModel::kSensorModel);
   EXPECT_NEAR(si.report.condition_number, g.report.condition_number, 1e-9);
   EXPECT_LT(max_abs_diff(si.map.matrix, g.map.matrix), 1e-12);
-  EXPECT_LT(max_abs_diff(si.map.offset, Vec3(g.map.offset * kG)), 1e-12);
+  EXPECT_LT(max_abs_diff(si.map.offset, Vec3(g.map.offset * kStandardGravity)), 1e-12);
 }
 
 // ---- With noise: the scatter of the fitted map is what the noise predicts.
 
 TEST(SixPositionAccel, ScatterWithNoiseMatchesThePredictionFromTheNoise) {
   // 0.2 mg per axis: an MPU-9150 (400 ug/sqrt(Hz)) averaged over 500 samples.
-  const double sigma = 0.2e-3 * kG;
-  const SensorModel sensor = example_sensor(kG);
-  const test::PredictedStd sd = test::sensor_model_std(sensor, six_position_references(kG), sigma);
+  const double sigma = 0.2e-3 * kStandardGravity;
+  const SensorModel sensor = example_sensor(kStandardGravity);
+  const test::PredictedStd sd =
+      test::sensor_model_std(sensor, six_position_references(kStandardGravity), sigma);
   // Sanity of the prediction: about sigma / (sqrt(2) g) for K, sigma / sqrt(6) for c.
-  EXPECT_NEAR(sd.matrix(0, 0), sigma / (std::sqrt(2.0) * kG), 0.1 * sigma / kG);
+  EXPECT_NEAR(sd.matrix(0, 0), sigma / (std::sqrt(2.0) * kStandardGravity),
+              0.1 * sigma / kStandardGravity);
   EXPECT_NEAR(sd.offset(0), sigma / std::sqrt(6.0), 0.1 * sigma);
 
   std::mt19937_64 rng(20240501);
@@ -156,7 +158,7 @@ TEST(SixPositionAccel, ScatterWithNoiseMatchesThePredictionFromTheNoise) {
   double residual_sq = 0.0;
   constexpr int kTrials = 400;
   for (int t = 0; t < kTrials; ++t) {
-    SixPositionReadings r = six_position_readings(sensor, kG);
+    SixPositionReadings r = six_position_readings(sensor, kStandardGravity);
     for (Vec3* v : {&r.plus_x, &r.minus_x, &r.plus_y, &r.minus_y, &r.plus_z, &r.minus_z}) {
       *v += test::gaussian(rng, sigma);
     }
@@ -173,8 +175,8 @@ TEST(SixPositionAccel, ScatterWithNoiseMatchesThePredictionFromTheNoise) {
 }
 
 TEST(FitAffine, ManyNoisyPosesStayWithinFiveSigmaOfTheTruth) {
-  const double sigma = 0.5e-3 * kG;
-  const SensorModel sensor = example_sensor(kG, 2);
+  const double sigma = 0.5e-3 * kStandardGravity;
+  const SensorModel sensor = example_sensor(kStandardGravity, 2);
   const std::vector<Vec3> refs = gravity_poses(30, 3);
   std::mt19937_64 rng(99);
   std::vector<Vec3> reads;
@@ -197,8 +199,8 @@ TEST(FitAffine, ManyNoisyPosesStayWithinFiveSigmaOfTheTruth) {
 }
 
 TEST(FitAffine, CorrectionModelScatterWithNoiseMatchesThePrediction) {
-  const double sigma = 0.3e-3 * kG;
-  const SensorModel sensor = example_sensor(kG, 1);
+  const double sigma = 0.3e-3 * kStandardGravity;
+  const SensorModel sensor = example_sensor(kStandardGravity, 1);
   const std::vector<Vec3> refs = gravity_poses(10, 5);
   std::vector<Vec3> clean;
   for (const Vec3& r : refs) clean.push_back(sensor.read(r));
@@ -222,7 +224,7 @@ TEST(FitAffine, CorrectionModelScatterWithNoiseMatchesThePrediction) {
 // ---- Refusals: each says what is wrong and which pose to add.
 
 TEST(FitAffineRefuses, MismatchedSizes) {
-  const std::vector<Vec3> refs = six_position_references(kG);
+  const std::vector<Vec3> refs = six_position_references(kStandardGravity);
   const std::vector<Vec3> reads(refs.begin(), refs.end() - 1);
   EXPECT_THAT(refusal([&] { (void)fit_affine(refs, reads, FitModel::kSensorModel); }),
               AllOf(HasSubstr("6 references but 5 readings"), HasSubstr("one of each per pose")));
@@ -234,7 +236,8 @@ TEST(FitAffineRefuses, NoPoses) {
 }
 
 TEST(FitAffineRefuses, FewerThanFourPosesAndNamesTheMissingDirection) {
-  const std::vector<Vec3> refs{Vec3(kG, 0, 0), Vec3(-kG, 0, 0), Vec3(0, kG, 0)};
+  const std::vector<Vec3> refs{Vec3(kStandardGravity, 0, 0), Vec3(-kStandardGravity, 0, 0),
+                               Vec3(0, kStandardGravity, 0)};
   const std::string msg = refusal([&] { (void)fit_affine(refs, refs, FitModel::kSensorModel); });
   EXPECT_THAT(msg, AllOf(HasSubstr("general-sensor-model fit: 3 poses given, at least 4"),
                          HasSubstr("do not vary along (0.000, 0.000, 1.000)"),
@@ -243,7 +246,7 @@ TEST(FitAffineRefuses, FewerThanFourPosesAndNamesTheMissingDirection) {
 }
 
 TEST(FitAffineRefuses, NonFiniteInputNamingThePose) {
-  std::vector<Vec3> refs = six_position_references(kG);
+  std::vector<Vec3> refs = six_position_references(kStandardGravity);
   std::vector<Vec3> reads = refs;
   reads[2].y() = std::nan("");
   EXPECT_THAT(refusal([&] { (void)fit_affine(refs, reads, FitModel::kSensorModel); }),
@@ -260,7 +263,7 @@ TEST(FitAffineRefuses, PlanarReferencesAndSaysWhichPoseToAdd) {
   std::vector<Vec3> refs;
   for (int k = 0; k < 8; ++k) {
     const double a = k * kPi / 4.0;
-    refs.emplace_back(kG * std::cos(a), kG * std::sin(a), 0.0);
+    refs.emplace_back(kStandardGravity * std::cos(a), kStandardGravity * std::sin(a), 0.0);
   }
   const std::string msg = refusal([&] { (void)fit_affine(refs, refs, FitModel::kSensorModel); });
   EXPECT_THAT(msg, AllOf(HasSubstr("in the 8 poses, the references lie in a plane"),
@@ -271,11 +274,12 @@ TEST(FitAffineRefuses, PlanarReferencesAndSaysWhichPoseToAdd) {
 }
 
 TEST(FitAffineRefuses, CollinearAndIdenticalPoses) {
-  const std::vector<Vec3> line{Vec3(kG, 0, 0), Vec3(-kG, 0, 0), Vec3(kG, 0, 0), Vec3(-kG, 0, 0)};
+  const std::vector<Vec3> line{Vec3(kStandardGravity, 0, 0), Vec3(-kStandardGravity, 0, 0),
+                               Vec3(kStandardGravity, 0, 0), Vec3(-kStandardGravity, 0, 0)};
   EXPECT_THAT(refusal([&] { (void)fit_affine(line, line, FitModel::kSensorModel); }),
               AllOf(HasSubstr("lie on a line along (1.000, 0.000, 0.000)"),
                     HasSubstr("(0.000, 1.000, 0.000) and (0.000, 0.000, 1.000)")));
-  const std::vector<Vec3> same(5, Vec3(0, 0, kG));
+  const std::vector<Vec3> same(5, Vec3(0, 0, kStandardGravity));
   EXPECT_THAT(refusal([&] { (void)fit_affine(same, same, FitModel::kCorrectionModel); }),
               AllOf(HasSubstr("in all 5 poses, the readings are the same"),
                     HasSubstr("the poses do not differ")));
@@ -289,8 +293,8 @@ TEST(FitAffineRefuses, NoisyReadingsThatOnlyVaryInAPlane) {
   std::vector<Vec3> reads;
   for (int k = 0; k < 8; ++k) {
     const double a = k * kPi / 4.0;
-    refs.emplace_back(kG * std::cos(a), kG * std::sin(a), 0.0);
-    reads.push_back(refs.back() + test::gaussian(rng, 0.2e-3 * kG));
+    refs.emplace_back(kStandardGravity * std::cos(a), kStandardGravity * std::sin(a), 0.0);
+    reads.push_back(refs.back() + test::gaussian(rng, 0.2e-3 * kStandardGravity));
   }
   EXPECT_THAT(refusal([&] { (void)fit_affine(refs, reads, FitModel::kCorrectionModel); }),
               AllOf(HasSubstr("in the 8 poses, the readings lie in a plane"),
@@ -298,8 +302,8 @@ TEST(FitAffineRefuses, NoisyReadingsThatOnlyVaryInAPlane) {
 }
 
 TEST(SixPositionRefuses, AStuckChannel) {
-  const SensorModel sensor = example_sensor(kG);
-  SixPositionReadings r = six_position_readings(sensor, kG);
+  const SensorModel sensor = example_sensor(kStandardGravity);
+  SixPositionReadings r = six_position_readings(sensor, kStandardGravity);
   for (Vec3* v : {&r.plus_x, &r.minus_x, &r.plus_y, &r.minus_y, &r.plus_z, &r.minus_z}) {
     v->y() = 0.31;  // the Y channel reads the same whatever the pose
   }

@@ -18,8 +18,6 @@ namespace {
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-constexpr double kG = kStandardGravity;
-
 // A table of tests/data/calibration: '#' comments, a header row, then rows
 // of a label and numbers.
 struct Table {
@@ -72,7 +70,8 @@ std::vector<Vec3> article_references_mps2(const std::vector<double>& angles_deg)
 std::vector<Vec3> article_readings_mps2(const Table& a) {
   std::vector<Vec3> out;
   for (std::size_t k = 0; k < a.rows.at(0).size(); ++k) {
-    out.emplace_back(a.rows[0][k] * kG, a.rows[1][k] * kG, a.rows[2][k] * kG);
+    out.emplace_back(a.rows[0][k] * kStandardGravity, a.rows[1][k] * kStandardGravity,
+                     a.rows[2][k] * kStandardGravity);
   }
   return out;
 }
@@ -84,7 +83,7 @@ TEST(ArticleInPlane, PrintedIdealMatrixIsCosAndSinOfTheArmAngle) {
   ASSERT_EQ(angles.size(), kArticleArmAnglesDeg.size());
   for (std::size_t k = 0; k < angles.size(); ++k) {
     EXPECT_EQ(angles[k], kArticleArmAnglesDeg[k]);
-    const Vec3 ref_g = in_plane_reference_mps2(angles[k] * kDegToRad) / kG;
+    const Vec3 ref_g = in_plane_reference_mps2(angles[k] * kDegToRad) / kStandardGravity;
     // Printed with six decimals.
     EXPECT_NEAR(ref_g.x(), u.rows[0][k], 5.1e-7);
     EXPECT_EQ(ref_g.y(), 0.0);
@@ -113,8 +112,8 @@ TEST_P(ArticlePair, FiveAngleFitReproducesThePublishedM) {
   for (int r = 0; r < 2; ++r) {
     for (int c = 0; c < 4; ++c) {
       const double published = m.rows[static_cast<std::size_t>(r)][static_cast<std::size_t>(c)];
-      const double ours =
-          c < 3 ? fit.map.matrix(fitted_row[r], c) : fit.map.offset(fitted_row[r]) / kG;
+      const double ours = c < 3 ? fit.map.matrix(fitted_row[r], c)
+                                : fit.map.offset(fitted_row[r]) / kStandardGravity;
       const double tolerance = std::abs(published) > 0.05 ? 0.002 * std::abs(published) : 1e-3;
       EXPECT_NEAR(ours, published, tolerance) << "M_" << pair << " row " << m.labels[r] << " col "
                                               << m.header[static_cast<std::size_t>(c) + 1];
@@ -132,8 +131,8 @@ TEST_P(ArticlePair, FiveAngleFitReproducesThePublishedM) {
   // Five poses, four unknowns per row: the fit leaves a residual, which the
   // report carries per pose. Measured: 0.14 mg (2D3) to 0.96 mg (2D1).
   ASSERT_EQ(fit.report.pose_residuals.size(), 5u);
-  EXPECT_GT(fit.report.rms_residual / kG, 1e-4);
-  EXPECT_LT(fit.report.rms_residual / kG, 1.5e-3);
+  EXPECT_GT(fit.report.rms_residual / kStandardGravity, 1e-4);
+  EXPECT_LT(fit.report.rms_residual / kStandardGravity, 1.5e-3);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSixPublishedPairs, ArticlePair,
@@ -142,7 +141,7 @@ INSTANTIATE_TEST_SUITE_P(AllSixPublishedPairs, ArticlePair,
 TEST(InPlane, IdealPlanarReadingsAreRefusedWithTheReason) {
   // Noise-free readings of an in-plane set lie exactly in a plane (an affine
   // image of the arm's plane), so eq. 32's (A A^T) is singular.
-  const test::SensorModel sensor = test::example_sensor(kG);
+  const test::SensorModel sensor = test::example_sensor(kStandardGravity);
   std::vector<double> angles(kArticleArmAnglesDeg.begin(), kArticleArmAnglesDeg.end());
   const std::vector<Vec3> refs = article_references_mps2(angles);
   std::vector<Vec3> reads;

@@ -18,8 +18,6 @@ namespace {
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-constexpr double kG = kStandardGravity;
-
 std::chrono::sys_seconds may_first_2024() {
   using namespace std::chrono;
   return sys_days{year{2024} / 5 / 1} + hours{12} + minutes{34} + seconds{56};
@@ -51,8 +49,8 @@ CalibrationRecord example_record() {
   rec.configuration.baseline_m = Vec3(0.533, 0.0, -0.0021);
   for (std::size_t i = 0; i < 2; ++i) {
     const auto v = static_cast<int>(i);
-    const CalibrationFit accel =
-        fit_six_position_accel(noisy(six(test::example_sensor(kG, v), kG), 2e-3));
+    const CalibrationFit accel = fit_six_position_accel(
+        noisy(six(test::example_sensor(kStandardGravity, v), kStandardGravity), 2e-3));
     const CalibrationFit gyro =
         fit_six_position_gyro(noisy(six(test::example_sensor(0.2, v), 1.5), 1e-4), 1.5);
     rec.set.accel[i] = accel.map;
@@ -182,7 +180,8 @@ TEST(CalibrationRecord, InPlaneAccelMatrixMayDropItsYAxisOthersMayNot) {
   std::mt19937_64 rng(1);
   for (double a : kArticleArmAnglesDeg) {
     refs.push_back(in_plane_reference_mps2(a * kDegToRad));
-    reads.push_back(test::example_sensor(kG).read(refs.back()) + test::gaussian(rng, 2e-3));
+    reads.push_back(test::example_sensor(kStandardGravity).read(refs.back()) +
+                    test::gaussian(rng, 2e-3));
   }
   const CalibrationFit fit = fit_in_plane(refs, reads);
   rec.set.accel[0] = fit.map;

@@ -19,12 +19,10 @@ using test::SensorModel;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 
-constexpr double kG = kStandardGravity;
-
 // Sensor 2 as seen from sensor 1's axes: a 2.5 degree mounting rotation on top
 // of its own scale, misalignment and bias.
 SensorModel sensor2_in_sensor1_axes() {
-  SensorModel s = example_sensor(kG, 1);
+  SensorModel s = example_sensor(kStandardGravity, 1);
   s.transfer = s.transfer * test::rotation(Vec3(0.3, -0.5, 0.8), 2.5 * kDegToRad);
   return s;
 }
@@ -50,7 +48,7 @@ TEST(RelativeCalibration, RecoversSensor2IntoSensor1AxesWithoutNoise) {
   // that span 3-D), and nine random ones.
   std::vector<Vec3> tetrahedron;
   for (const Vec3& d : {Vec3(1, 1, 1), Vec3(1, -1, -1), Vec3(-1, 1, -1), Vec3(-1, -1, 1)}) {
-    tetrahedron.push_back(d.normalized() * kG);
+    tetrahedron.push_back(d.normalized() * kStandardGravity);
   }
   for (const std::vector<Vec3>& f :
        {tetrahedron, specific_forces(test::random_orientations(9, 17))}) {
@@ -70,14 +68,15 @@ TEST(RelativeCalibration, RecoversSensor2IntoSensor1AxesWithoutNoise) {
 TEST(RelativeCalibration, ComposedOnTopOfEachSensorsOwnCorrection) {
   // Both sensors raw, with their own errors; each gets a six-position
   // correction first, then sensor 2 is mapped into sensor 1's axes.
-  const SensorModel raw1 = example_sensor(kG, 0);
-  const SensorModel raw2 = example_sensor(kG, 2);
+  const SensorModel raw1 = example_sensor(kStandardGravity, 0);
+  const SensorModel raw2 = example_sensor(kStandardGravity, 2);
   const Mat3 mounting = test::rotation(Vec3(1.0, 0.2, -0.4), 3.0 * kDegToRad);  // 2 -> 1 axes
   // Six-position references are in each sensor's own axes.
   const auto six = [](const SensorModel& s) {
-    return SixPositionReadings{s.read(Vec3::UnitX() * kG), s.read(-Vec3::UnitX() * kG),
-                               s.read(Vec3::UnitY() * kG), s.read(-Vec3::UnitY() * kG),
-                               s.read(Vec3::UnitZ() * kG), s.read(-Vec3::UnitZ() * kG)};
+    return SixPositionReadings{
+        s.read(Vec3::UnitX() * kStandardGravity), s.read(-Vec3::UnitX() * kStandardGravity),
+        s.read(Vec3::UnitY() * kStandardGravity), s.read(-Vec3::UnitY() * kStandardGravity),
+        s.read(Vec3::UnitZ() * kStandardGravity), s.read(-Vec3::UnitZ() * kStandardGravity)};
   };
   CalibrationSet own;
   own.accel[0] = fit_six_position_accel(six(raw1)).map;
@@ -113,8 +112,8 @@ TEST(RelativeCalibration, ComposedOnTopOfEachSensorsOwnCorrection) {
 }
 
 TEST(RelativeCalibration, ScatterWithNoiseOnBothSensorsMatchesThePrediction) {
-  const double sigma1 = 0.2e-3 * kG;
-  const double sigma2 = 0.3e-3 * kG;
+  const double sigma1 = 0.2e-3 * kStandardGravity;
+  const double sigma2 = 0.3e-3 * kStandardGravity;
   const SensorModel s2 = sensor2_in_sensor1_axes();
   const std::vector<Vec3> f = specific_forces(test::random_orientations(12, 31));
   std::vector<Vec3> clean2;
@@ -167,8 +166,8 @@ TEST(RelativeCalibrationRefuses, PosesThatAreAllRotationsAboutOneAxis) {
   std::vector<Vec3> s1;
   std::vector<Vec3> r2;
   for (const Vec3& v : f) {
-    s1.push_back(v + test::gaussian(rng, 0.2e-3 * kG));
-    r2.push_back(s2.read(v) + test::gaussian(rng, 0.2e-3 * kG));
+    s1.push_back(v + test::gaussian(rng, 0.2e-3 * kStandardGravity));
+    r2.push_back(s2.read(v) + test::gaussian(rng, 0.2e-3 * kStandardGravity));
   }
   EXPECT_THAT(refusal_of(s1, r2), AllOf(HasSubstr("lie in a plane"),
                                         HasSubstr("All poses are rotations about that axis")));

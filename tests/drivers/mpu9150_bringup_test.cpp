@@ -13,8 +13,8 @@ namespace {
 
 using test::writes_to;
 
-struct Rig {
-  explicit Rig(FakeMpu9150Options options = {}, std::uint8_t at = 0x68)
+struct BringUpRig {
+  explicit BringUpRig(FakeMpu9150Options options = {}, std::uint8_t at = 0x68)
       : source(test::still_sample()), chip(clock, &source, options) {
     bus.attach(at, chip);
     bus.enable_log(true);
@@ -26,7 +26,7 @@ struct Rig {
 };
 
 TEST(Mpu9150BringUp, WritesTheRegisterMapSequenceForTheDefaultConfiguration) {
-  Rig rig;
+  BringUpRig rig;
   Mpu9150Config config;  // 0x68, PLL X gyro, div 1, DLPF 2, 4 g, 500 dps, FSYNC in TEMP_OUT_L
   Mpu9150 imu(rig.bus, rig.clock, config);
   const BringUpResult result = imu.bring_up();
@@ -68,7 +68,7 @@ TEST(Mpu9150BringUp, WritesTheRegisterMapSequenceForTheDefaultConfiguration) {
 }
 
 TEST(Mpu9150BringUp, ConfigurationFieldsLandInTheirBits) {
-  Rig rig(test::chip_options([](FakeMpu9150Options& o) { o.clkin_error_ppm = 0.0; }));
+  BringUpRig rig(test::chip_options([](FakeMpu9150Options& o) { o.clkin_error_ppm = 0.0; }));
   Mpu9150Config config;
   config.clock_source = ClockSource::kPllExternal32kHz;
   config.sample_rate_div = 7;
@@ -94,7 +94,7 @@ TEST(Mpu9150BringUp, ConfigurationFieldsLandInTheirBits) {
 }
 
 TEST(Mpu9150BringUp, SecondChipAt0x69AlsoReads0x68) {
-  Rig rig({}, 0x69);
+  BringUpRig rig({}, 0x69);
   Mpu9150Config config;
   config.address = 0x69;
   Mpu9150 imu(rig.bus, rig.clock, config);
@@ -105,7 +105,7 @@ TEST(Mpu9150BringUp, SecondChipAt0x69AlsoReads0x68) {
 }
 
 TEST(Mpu9150BringUp, NoDeviceAt0x69NamesBusAddressAndWiring) {
-  Rig rig;  // only 0x68 is populated
+  BringUpRig rig;  // only 0x68 is populated
   Mpu9150Config config;
   config.address = 0x69;
   Mpu9150 imu(rig.bus, rig.clock, config);
@@ -129,7 +129,7 @@ TEST(Mpu9150BringUp, NoDeviceAt0x69NamesBusAddressAndWiring) {
 }
 
 TEST(Mpu9150BringUp, WrongWhoAmINamesWhatWasRead) {
-  Rig rig(test::chip_options([](FakeMpu9150Options& o) { o.who_am_i = 0x71; }));
+  BringUpRig rig(test::chip_options([](FakeMpu9150Options& o) { o.who_am_i = 0x71; }));
   Mpu9150 imu(rig.bus, rig.clock, Mpu9150Config{});
   const BringUpResult result = imu.bring_up();
   ASSERT_FALSE(result.ok());
@@ -144,7 +144,8 @@ TEST(Mpu9150BringUp, WrongWhoAmINamesWhatWasRead) {
 }
 
 TEST(Mpu9150BringUp, SlowResetIsWaitedOutWithBoundedRetries) {
-  Rig rig(test::chip_options([](FakeMpu9150Options& o) { o.reset_duration_ns = 150'000'000; }));
+  BringUpRig rig(
+      test::chip_options([](FakeMpu9150Options& o) { o.reset_duration_ns = 150'000'000; }));
   Mpu9150 imu(rig.bus, rig.clock, Mpu9150Config{});
   const BringUpResult result = imu.bring_up();
   ASSERT_TRUE(result.ok()) << result.message;
@@ -154,7 +155,8 @@ TEST(Mpu9150BringUp, SlowResetIsWaitedOutWithBoundedRetries) {
 }
 
 TEST(Mpu9150BringUp, ChipThatNeverReturnsFromResetIsReported) {
-  Rig rig(test::chip_options([](FakeMpu9150Options& o) { o.reset_duration_ns = 10'000'000'000; }));
+  BringUpRig rig(
+      test::chip_options([](FakeMpu9150Options& o) { o.reset_duration_ns = 10'000'000'000; }));
   Mpu9150Config config;
   config.bring_up_attempts = 1;
   Mpu9150 imu(rig.bus, rig.clock, config);
@@ -167,7 +169,7 @@ TEST(Mpu9150BringUp, ChipThatNeverReturnsFromResetIsReported) {
 }
 
 TEST(Mpu9150BringUp, ZerosWhileResettingAreAlsoWaitedOut) {
-  Rig rig(test::chip_options([](FakeMpu9150Options& o) {
+  BringUpRig rig(test::chip_options([](FakeMpu9150Options& o) {
     o.reset_duration_ns = 130'000'000;
     o.nack_while_resetting = false;
   }));
@@ -178,7 +180,7 @@ TEST(Mpu9150BringUp, ZerosWhileResettingAreAlsoWaitedOut) {
 }
 
 TEST(Mpu9150BringUp, ChipStuckAnsweringZerosIsReportedWithTheHint) {
-  Rig rig(test::chip_options([](FakeMpu9150Options& o) { o.who_am_i = 0x00; }));
+  BringUpRig rig(test::chip_options([](FakeMpu9150Options& o) { o.who_am_i = 0x00; }));
   Mpu9150 imu(rig.bus, rig.clock, Mpu9150Config{});
   const BringUpResult result = imu.bring_up();
   EXPECT_EQ(result.error, Mpu9150Error::kWrongChip);
@@ -187,7 +189,7 @@ TEST(Mpu9150BringUp, ChipStuckAnsweringZerosIsReportedWithTheHint) {
 }
 
 TEST(Mpu9150BringUp, InvalidConfigurationIsRejectedBeforeAnyTransfer) {
-  Rig rig;
+  BringUpRig rig;
   Mpu9150Config config;
   config.dlpf_cfg = 7;
   Mpu9150 imu(rig.bus, rig.clock, config);
@@ -216,7 +218,7 @@ TEST(Mpu9150BringUp, MagnetometerThroughTheMasterWithAsaApplied) {
   FakeMpu9150Options options;
   options.magnetometer.asa = {0xB1, 0x80, 0x50};
   options.magnetometer.field_ut = Vec3(23.0, -4.0, -41.0);
-  Rig rig(options);
+  BringUpRig rig(options);
   Mpu9150Config config;
   config.magnetometer = true;
   Mpu9150 imu(rig.bus, rig.clock, config);
@@ -283,7 +285,7 @@ TEST(Mpu9150BringUp, MagnetometerThroughTheMasterWithAsaApplied) {
 }
 
 TEST(Mpu9150BringUp, Mpu6050WithoutMagnetometerIsNamed) {
-  Rig rig(test::chip_options([](FakeMpu9150Options& o) { o.has_magnetometer = false; }));
+  BringUpRig rig(test::chip_options([](FakeMpu9150Options& o) { o.has_magnetometer = false; }));
   Mpu9150Config config;
   config.magnetometer = true;
   Mpu9150 imu(rig.bus, rig.clock, config);
@@ -300,7 +302,7 @@ TEST(Mpu9150BringUp, Mpu6050WithoutMagnetometerIsNamed) {
 TEST(Mpu9150BringUp, WrongMagnetometerIdIsNamed) {
   FakeMpu9150Options options;
   options.magnetometer.wia = 0x10;
-  Rig rig(options);
+  BringUpRig rig(options);
   Mpu9150Config config;
   config.magnetometer = true;
   Mpu9150 imu(rig.bus, rig.clock, config);

@@ -12,8 +12,8 @@ using test::run_cycles;
 
 constexpr MonoNs kCycle = 2'000'000;  // the loop at the chip's 500 Hz
 
-struct Rig {
-  explicit Rig(Mpu9150Config c = {})
+struct HealthRig {
+  explicit HealthRig(Mpu9150Config c = {})
       : chip(clock, &source, FakeMpu9150Options{}), imu(bus, clock, c) {
     bus.attach(0x68, chip);
   }
@@ -46,7 +46,7 @@ TEST(Mpu9150Health, RegisterTableCoversEveryConfigurationWrite) {
 }
 
 TEST(Mpu9150Health, ChipResetMidRunIsNoticedAndReconfigured) {
-  Rig rig;
+  HealthRig rig;
   ASSERT_TRUE(rig.imu.bring_up().ok()) << rig.imu.last_error();
   const std::size_t checks = rig.imu.plan().check_count;
   LoopStats before = run_cycles(rig.imu, rig.clock, 100, kCycle);
@@ -105,7 +105,7 @@ TEST(Mpu9150Health, NackStormRaisesCountersAndRecoversWhenItStops) {
   // does: without this every read after the third would be stale.
   Mpu9150Config config;
   config.repeats_before_stale = 0;
-  Rig rig(config);
+  HealthRig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok());
   run_cycles(rig.imu, rig.clock, 10, kCycle);
   const std::uint64_t transfers_before = rig.bus.transfers_to(0x68);
@@ -138,7 +138,7 @@ TEST(Mpu9150Health, NackStormRaisesCountersAndRecoversWhenItStops) {
 }
 
 TEST(Mpu9150Health, ShortGlitchDoesNotResetTheChip) {
-  Rig rig;
+  HealthRig rig;
   ASSERT_TRUE(rig.imu.bring_up().ok());
   rig.bus.nack_address(0x68, 5);  // fewer than failed_transfers_before_reset in a row
   const LoopStats s = run_cycles(rig.imu, rig.clock, 100, kCycle);
@@ -149,7 +149,7 @@ TEST(Mpu9150Health, ShortGlitchDoesNotResetTheChip) {
 }
 
 TEST(Mpu9150Health, RunOfTimeoutsLeadsThroughResetToo) {
-  Rig rig;
+  HealthRig rig;
   ASSERT_TRUE(rig.imu.bring_up().ok());
   rig.bus.timeout(0x68, 8, 100'000);
   run_cycles(rig.imu, rig.clock, 300, kCycle);
@@ -160,7 +160,7 @@ TEST(Mpu9150Health, RunOfTimeoutsLeadsThroughResetToo) {
 }
 
 TEST(Mpu9150Health, VanishedChipThatReturnsPowerCycledIsReconfigured) {
-  Rig rig;
+  HealthRig rig;
   ASSERT_TRUE(rig.imu.bring_up().ok());
   rig.bus.vanish(0x68);
   run_cycles(rig.imu, rig.clock, 250, kCycle);
@@ -173,7 +173,7 @@ TEST(Mpu9150Health, VanishedChipThatReturnsPowerCycledIsReconfigured) {
 }
 
 TEST(Mpu9150Health, StaleDataIsCountedAsDataReadyMisses) {
-  Rig rig;
+  HealthRig rig;
   ASSERT_TRUE(rig.imu.bring_up().ok());
   run_cycles(rig.imu, rig.clock, 100, kCycle);
   EXPECT_EQ(rig.imu.counters().data_ready_misses, 0u);
@@ -195,7 +195,7 @@ TEST(Mpu9150Health, StaleDataIsCountedAsDataReadyMisses) {
 TEST(Mpu9150Health, DataReadyCheckCountsReadsFasterThanTheChip) {
   Mpu9150Config config;
   config.data_ready_check = true;  // read INT_STATUS with the sample
-  Rig rig(config);
+  HealthRig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok());
   EXPECT_EQ(rig.imu.plan().block_first, 0x3A);
   EXPECT_EQ(rig.imu.plan().block_length, 15u);
@@ -213,7 +213,7 @@ TEST(Mpu9150Health, DataReadyCheckCountsReadsFasterThanTheChip) {
 TEST(Mpu9150Health, PutToSleepStopsTheChip) {
   Mpu9150Config config;
   config.magnetometer = true;
-  Rig rig(config);
+  HealthRig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok()) << rig.imu.last_error();
   run_cycles(rig.imu, rig.clock, 50, kCycle);
   rig.imu.put_to_sleep();

@@ -10,8 +10,8 @@
 namespace omega {
 namespace {
 
-struct Rig {
-  explicit Rig(Mpu9150Config c = {}, FakeMpu9150Options o = {})
+struct SamplingRig {
+  explicit SamplingRig(Mpu9150Config c = {}, FakeMpu9150Options o = {})
       : source(test::still_sample()), chip(clock, &source, o), imu(bus, clock, c) {
     bus.attach(c.address, chip);
   }
@@ -31,7 +31,7 @@ struct Rig {
 };
 
 TEST(Mpu9150Sampling, BlockReadIsConvertedToSiKeepingRawCounts) {
-  Rig rig;
+  SamplingRig rig;
   ImuSample analog;
   analog.accel_mps2 = Vec3(1.0, -2.0, 9.80665);
   analog.gyro_radps = Vec3(0.1, -0.2, 0.3);
@@ -71,7 +71,7 @@ TEST(Mpu9150Sampling, RangesChangeTheScale) {
   Mpu9150Config config;
   config.accel_range = AccelRange::k16g;
   config.gyro_range = GyroRange::k2000dps;
-  Rig rig(config);
+  SamplingRig rig(config);
   ImuSample analog = test::still_sample();
   analog.gyro_radps = Vec3(1.0, 0, 0);
   rig.source.set(analog);
@@ -85,7 +85,7 @@ TEST(Mpu9150Sampling, RangesChangeTheScale) {
 }
 
 TEST(Mpu9150Sampling, SaturationComesFromTheSignal) {
-  Rig rig;
+  SamplingRig rig;
   ImuSample analog = test::still_sample();
   analog.accel_mps2 = Vec3(100.0, -100.0, 9.8);  // beyond 4 g
   rig.source.set(analog);
@@ -104,7 +104,7 @@ TEST(Mpu9150Sampling, FsyncTagIsSetExactlyOnTheSampleAfterAStrobe) {
   // does: without this every read after the third would be stale.
   Mpu9150Config config;
   config.repeats_before_stale = 0;
-  Rig rig(config);
+  SamplingRig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok());
   SensorRead read;
   // A few untagged samples.
@@ -137,7 +137,7 @@ TEST(Mpu9150Sampling, PinHeldHighTagsEverySample) {
   // does: without this every read after the third would be stale.
   Mpu9150Config config;
   config.repeats_before_stale = 0;
-  Rig rig(config);
+  SamplingRig rig(config);
   ASSERT_TRUE(rig.imu.bring_up().ok());
   rig.chip.set_fsync_level(true);
   SensorRead read;
@@ -156,7 +156,7 @@ TEST(Mpu9150Sampling, PinHeldHighTagsEverySample) {
 TEST(Mpu9150Sampling, TagInAnAccelChannelCostsThatChannelItsLsb) {
   Mpu9150Config config;
   config.fsync_channel = FsyncChannel::kAccelXoutL;
-  Rig rig(config);
+  SamplingRig rig(config);
   ImuSample analog = test::still_sample();
   analog.accel_mps2.x() = 835.0 / 8192.0 * 9.80665;  // odd count 835
   rig.source.set(analog);
@@ -226,7 +226,7 @@ TEST(Mpu9150Sampling, MissedStrobeIsMissedByThatChipOnly) {
 }
 
 TEST(Mpu9150Sampling, SleepFreezesTheData) {
-  Rig rig;
+  SamplingRig rig;
   ASSERT_TRUE(rig.imu.bring_up().ok());
   const std::uint64_t before = rig.chip.samples_taken();
   rig.imu.put_to_sleep();
@@ -249,7 +249,7 @@ TEST(Mpu9150Sampling, SampleRateFollowsDlplfAndDivider) {
     Mpu9150Config config;
     config.dlpf_cfg = c.dlpf;
     config.sample_rate_div = c.div;
-    Rig rig(config);
+    SamplingRig rig(config);
     ASSERT_TRUE(rig.imu.bring_up().ok());
     const std::uint64_t n0 = rig.chip.samples_taken();
     rig.clock.advance(1'000'000'000);
@@ -332,7 +332,7 @@ TEST(Mpu9150Sampling, SharedClkinCrystalKeepsTwoChipsTogether) {
 }
 
 TEST(Mpu9150Sampling, ReadBeforeBringUpIsNotReady) {
-  Rig rig;
+  SamplingRig rig;
   SensorRead read;
   EXPECT_EQ(rig.imu.read(read), SensorReadStatus::kNotReady);
   EXPECT_EQ(rig.bus.counters().transfers, 0u);
