@@ -1,5 +1,6 @@
 #include "acquisition/sync_acquisition.hpp"
 
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -74,6 +75,16 @@ AcquireResult SyncAcquisition::next(SamplePair& out) noexcept {
     flags |= kPairAfterMissedTick;
     bump(missed_ticks_, tick.missed);
   }
+  if (previous_tick_ns_ != 0) {
+    const MonoNs promised = static_cast<MonoNs>(tick.missed + 1) * config_.tick_period_ns;
+    const MonoNs error = std::abs(tick.t_ns - previous_tick_ns_ - promised);
+    tick_interval_error_.record(error);
+    if (error > config_.tick_period_ns / 4) {
+      flags |= kPairIrregularTick;
+      bump(irregular_ticks_);
+    }
+  }
+  previous_tick_ns_ = tick.t_ns;
 
   // Back to back, the first sensor first: the order the timing plan assumes.
   clock_.sleep_until(tick.t_ns + config_.read_delay_ns);
@@ -149,7 +160,9 @@ AcquisitionCounters SyncAcquisition::counters() const noexcept {
   c.recoveries = recoveries_.load(kRelaxed);
   c.timeouts = timeouts_.load(kRelaxed);
   c.trigger_errors = trigger_errors_.load(kRelaxed);
+  c.irregular_ticks = irregular_ticks_.load(kRelaxed);
   c.skew = skew_.stats();
+  c.tick_interval_error = tick_interval_error_.stats();
   return c;
 }
 

@@ -18,6 +18,10 @@
 //  kPairSensorFault      a read failed or a sensor was not ready; that sensor's
 //                        values and tag are zeroed and must not be used.
 //  kPairSensorRecovered  a sensor's first good read after its reset/reconfigure.
+//  kPairIrregularTick    the tick came more than a quarter period off the spacing
+//                        the trigger promises (period x (1 + ticks missed)):
+//                        the filter assumes even steps, and the pipeline's count
+//                        of lost ticks from a step is ambiguous past half a period.
 //
 // next() does not allocate, lock or throw. counters() may be called from any
 // thread (relaxed atomics, one writer): each counter is exact and only grows,
@@ -69,8 +73,12 @@ struct AcquisitionCounters {
   std::uint64_t recoveries = 0;                  ///< reads that returned kRecovered
   std::uint64_t timeouts = 0;                    ///< next() calls that saw no tick in time
   std::uint64_t trigger_errors = 0;              ///< next() calls that saw the trigger fail
+  std::uint64_t irregular_ticks = 0;             ///< pairs flagged kPairIrregularTick
   /// read_done_ns[1] - read_done_ns[0] over the pairs with both reads good.
   DurationStats skew;
+  /// |tick spacing - period x (1 + missed)| over every tick after the first:
+  /// how much the trigger jitters.
+  DurationStats tick_interval_error;
 };
 
 class SyncAcquisition {
@@ -110,7 +118,10 @@ class SyncAcquisition {
   Counter recoveries_{0};
   Counter timeouts_{0};
   Counter trigger_errors_{0};
+  Counter irregular_ticks_{0};
   DurationHistogram skew_;
+  DurationHistogram tick_interval_error_;
+  MonoNs previous_tick_ns_ = 0;  ///< 0: no tick yet
 };
 
 }  // namespace omega

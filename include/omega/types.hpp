@@ -49,6 +49,9 @@ enum PairFlag : std::uint32_t {
   kPairOverrun = 1u << 3,          ///< the reads did not finish before the next tick
   kPairSensorFault = 1u << 4,      ///< at least one read failed; values are not valid
   kPairSensorRecovered = 1u << 5,  ///< first pair after a sensor was reset and reconfigured
+  /// The time since the previous tick was off its nominal period (times the
+  /// ticks lost between) by more than a quarter period: a trigger that jitters.
+  kPairIrregularTick = 1u << 6,
 };
 
 /// Both sensors' readings for one trigger tick.

@@ -109,6 +109,7 @@ recording::RecordedPair pair_from(const json& m, const recording::RecordingHeade
     if (name == "missed_tick") flags |= kPairAfterMissedTick;
     if (name == "overrun") flags |= kPairOverrun;
     if (name == "recovered") flags |= kPairSensorRecovered;
+    if (name == "irregular_tick") flags |= kPairIrregularTick;
   }
   const auto raw = m.find("raw");
   if (raw == m.end()) {

@@ -52,11 +52,17 @@ std::string format_status(const json& s) {
                                                             : "not hardware synchronous"));
   }
   if (const json& a = s.value("acquisition", json::object()); !a.empty()) {
-    line("pairs", fmt::format("{} (misaligned {}, missed ticks {}, overruns {}, sensor faults {}, "
-                              "timeouts {})",
-                              number_or(a, "pairs"), number_or(a, "misaligned_pairs"),
-                              number_or(a, "missed_ticks"), number_or(a, "overruns"),
-                              number_or(a, "sensor_faults"), number_or(a, "timeouts")));
+    line("pairs",
+         fmt::format("{} (misaligned {}, missed ticks {}, irregular ticks {}, overruns {}, "
+                     "sensor faults {}, timeouts {})",
+                     number_or(a, "pairs"), number_or(a, "misaligned_pairs"),
+                     number_or(a, "missed_ticks"), number_or(a, "irregular_ticks"),
+                     number_or(a, "overruns"), number_or(a, "sensor_faults"),
+                     number_or(a, "timeouts")));
+  }
+  if (const json& j = s.value("tick_interval_error_ns", json::object()); !j.empty()) {
+    line("tick spacing", fmt::format("off the period by: median {}, p99 {}, max {}",
+                                     us(j, "median"), us(j, "p99"), us(j, "max")));
   }
   if (const json& k = s.value("skew_ns", json::object()); !k.empty()) {
     line("skew", fmt::format("sensor 2 read after sensor 1: median {}, p99 {}, max {}",
@@ -116,8 +122,8 @@ std::string format_status(const json& s) {
 }
 
 std::string fault_flags(const json& omega) {
-  static constexpr const char* kFaults[] = {"fault",   "misaligned", "missed_tick",
-                                            "overrun", "saturated",  "recovered"};
+  static constexpr const char* kFaults[] = {"fault",     "misaligned", "missed_tick",   "overrun",
+                                            "saturated", "recovered",  "irregular_tick"};
   std::string out;
   for (const json& flag : omega.value("flags", json::array())) {
     const std::string name = flag.get<std::string>();

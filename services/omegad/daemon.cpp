@@ -478,7 +478,13 @@ ordered_json Daemon::status_json() const {
                       {"sensor_faults", c.sensor_faults},
                       {"recoveries", c.recoveries},
                       {"timeouts", c.timeouts},
-                      {"trigger_errors", c.trigger_errors}};
+                      {"trigger_errors", c.trigger_errors},
+                      {"irregular_ticks", c.irregular_ticks}};
+  s["tick_interval_error_ns"] = {{"count", c.tick_interval_error.count},
+                                 {"min", c.tick_interval_error.min_ns},
+                                 {"median", c.tick_interval_error.median_ns},
+                                 {"p99", c.tick_interval_error.p99_ns},
+                                 {"max", c.tick_interval_error.max_ns}};
   s["skew_ns"] = {{"count", c.skew.count},
                   {"min", c.skew.min_ns},
                   {"median", c.skew.median_ns},

@@ -131,6 +131,7 @@ std::string_view flag_name(SampleFlag flag) noexcept {
     case kFlagOverrun: return "overrun";
     case kFlagRecovered: return "recovered";
     case kFlagSimulated: return "simulated";
+    case kFlagIrregularTick: return "irregular_tick";
   }
   return "unknown";
 }

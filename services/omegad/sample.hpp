@@ -32,9 +32,12 @@ enum SampleFlag : std::uint32_t {
   kFlagOverrun = 1u << 8,     ///< the reads did not finish before the next tick
   kFlagRecovered = 1u << 9,   ///< first pair after a sensor was reset and reconfigured
   kFlagSimulated = 1u << 10,  ///< the sensors are simulated
+  /// The tick came more than a quarter period off its expected spacing (a
+  /// trigger that jitters); the estimate is made, from unevenly spaced samples.
+  kFlagIrregularTick = 1u << 11,
 };
 
-inline constexpr int kSampleFlagCount = 11;
+inline constexpr int kSampleFlagCount = 12;
 
 struct PublishedSample {
   std::uint64_t seq = 0;

@@ -173,6 +173,7 @@ void Sampler::publish(const PipelineOutput& out, const SamplePair& pair) {
   if ((pf & kPairAfterMissedTick) != 0) flags |= kFlagMissedTick;
   if ((pf & kPairOverrun) != 0) flags |= kFlagOverrun;
   if ((pf & kPairSensorRecovered) != 0) flags |= kFlagRecovered;
+  if ((pf & kPairIrregularTick) != 0) flags |= kFlagIrregularTick;
   if (rig_.simulated()) flags |= kFlagSimulated;
   s.flags = flags;
 

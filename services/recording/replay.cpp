@@ -12,8 +12,8 @@ namespace omega::recording {
 namespace {
 
 constexpr std::array<std::string_view, kPublishedFlagCount> kFlagNames = {
-    "synced",     "calibrated",  "saturated", "converged", "gated",    "fault",
-    "misaligned", "missed_tick", "overrun",   "recovered", "simulated"};
+    "synced",     "calibrated",  "saturated", "converged", "gated",     "fault",
+    "misaligned", "missed_tick", "overrun",   "recovered", "simulated", "irregular_tick"};
 
 double finite_or_nan(double value) {
   return std::isfinite(value) ? value : std::numeric_limits<double>::quiet_NaN();
@@ -68,6 +68,7 @@ PublishedValues published_values(const PipelineOutput& out, const SamplePair& pa
   if ((pf & kPairOverrun) != 0) flags |= kPubOverrun;
   if ((pf & kPairSensorRecovered) != 0) flags |= kPubRecovered;
   if (simulated) flags |= kPubSimulated;
+  if ((pf & kPairIrregularTick) != 0) flags |= kPubIrregularTick;
   v.flags = flags;
   return v;
 }

@@ -38,8 +38,9 @@ enum PublishedFlag : std::uint32_t {
   kPubOverrun = 1u << 8,
   kPubRecovered = 1u << 9,
   kPubSimulated = 1u << 10,
+  kPubIrregularTick = 1u << 11,
 };
-inline constexpr int kPublishedFlagCount = 11;
+inline constexpr int kPublishedFlagCount = 12;
 /// "synced", "calibrated", ... as the protocol names them.
 [[nodiscard]] std::string_view published_flag_name(int bit) noexcept;
 

@@ -3,6 +3,7 @@
 // the FSYNC latch that shows why the strobe must cover the read window.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -180,6 +181,38 @@ TEST(SyncAcquisition, APairAfterLostTicksIsFlaggedAndTheLossCounted) {
   const AcquisitionCounters c = rig.acquisition.counters();
   EXPECT_EQ(c.missed_ticks, 2u);
   EXPECT_EQ(c.ticks, 6u);
+  // Three periods for one tick plus the two lost: the spacing promised.
+  EXPECT_EQ(c.irregular_ticks, 0u);
+  EXPECT_EQ(c.tick_interval_error.count, 5u);
+  EXPECT_EQ(c.tick_interval_error.max_ns, 0);
+}
+
+TEST(SyncAcquisition, ATickOffItsSpacingByMoreThanAQuarterPeriodIsFlaggedIrregular) {
+  // Each tick up to 500 us either side of its time; short reads, so none is
+  // missed: spacings from 1.5 to 3.5 ms against the 2.5 ms promised.
+  Rig rig({.period_ns = 2500 * kUs, .jitter_ns = 500 * kUs, .seed = 7}, default_config(),
+          100 * kUs);
+  const std::vector<SamplePair> pairs = rig.run(400);
+  std::uint64_t irregular = 0;
+  MonoNs largest = 0;
+  EXPECT_EQ(pairs[0].flags & kPairIrregularTick, 0u) << "the first tick has nothing to be off";
+  for (std::size_t k = 1; k < pairs.size(); ++k) {
+    ASSERT_EQ(pairs[k].tick_ns, rig.trigger.due(k));
+    ASSERT_EQ(pairs[k].flags & kPairAfterMissedTick, 0u);
+    const MonoNs error = std::abs(rig.trigger.due(k) - rig.trigger.due(k - 1) - 2500 * kUs);
+    largest = std::max(largest, error);
+    const bool off = error > 625 * kUs;
+    EXPECT_EQ((pairs[k].flags & kPairIrregularTick) != 0, off) << k << ": " << error << " ns off";
+    if (off) ++irregular;
+  }
+  // Two independent offsets: about (1 - 625/1000)^2 = 14 % of the spacings.
+  EXPECT_GT(irregular, 30u);
+  EXPECT_LT(irregular, 90u);
+  const AcquisitionCounters c = rig.acquisition.counters();
+  EXPECT_EQ(c.irregular_ticks, irregular);
+  EXPECT_EQ(c.tick_interval_error.count, 399u);
+  EXPECT_EQ(c.tick_interval_error.max_ns, largest);
+  EXPECT_GT(largest, 800 * kUs);
 }
 
 TEST(SyncAcquisition, ReadsPastTheNextTickAreAnOverrunAndTheTickAfterIsMissed) {
