@@ -437,10 +437,22 @@ void read_faults(TableReader& parent, std::vector<SimFault>& out, Errors& e) {
               {"vanish", SimFaultKind::kVanish},
               {"stuck", SimFaultKind::kStuck},
               {"saturate", SimFaultKind::kSaturate},
-              {"fsync", SimFaultKind::kFsync}});
+              {"fsync", SimFaultKind::kFsync},
+              {"jitter", SimFaultKind::kJitter}});
     r.integer("sensor", fault.sensor, 1, 2, " (sensor 1 or 2)");
     r.number("at_s", fault.at_s, 0.0, 1e6, " seconds after start-up");
     r.number("for_s", fault.for_s, 0.0, 1e6, " seconds");
+    r.number("jitter_us", fault.jitter_us, 0.0, 1e6, " microseconds");
+    const bool jitter = fault.kind == SimFaultKind::kJitter;
+    if (jitter && !(fault.jitter_us > 0.0)) {
+      e.add(item.source(), name + ".jitter_us",
+            "missing; kind = \"jitter\" needs the largest delay of a tick, in microseconds "
+            "(for example jitter_us = 2000)");
+    } else if (!jitter && table->contains("jitter_us")) {
+      e.add(item.source(), name + ".jitter_us",
+            fmt::format("applies only to kind = \"jitter\", not \"{}\"; remove it",
+                        to_string(fault.kind)));
+    }
     out.push_back(fault);
   }
 }
@@ -672,6 +684,7 @@ std::string_view to_string(SimFaultKind kind) noexcept {
     case SimFaultKind::kStuck: return "stuck";
     case SimFaultKind::kSaturate: return "saturate";
     case SimFaultKind::kFsync: return "fsync";
+    case SimFaultKind::kJitter: return "jitter";
   }
   return "?";
 }

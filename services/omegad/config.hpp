@@ -144,6 +144,7 @@ enum class SimFaultKind : std::uint8_t {
   kStuck,     ///< the data registers repeat the same sample
   kSaturate,  ///< a shock of 20 g on the sensor's X axis: the accelerometer clips
   kFsync,     ///< the FSYNC wire is broken: strobes are not latched
+  kJitter,    ///< the trigger jitters: each tick (strobe and timestamp) up to jitter_us late
 };
 std::string_view to_string(SimFaultKind kind) noexcept;
 
@@ -152,6 +153,9 @@ struct SimFault {
   int sensor = 2;      ///< 1 or 2
   double at_s = 0.0;   ///< after start-up
   double for_s = 0.0;  ///< how long it lasts (ignored for "reset")
+  /// "jitter" only (and required there): the largest delay of a tick, in
+  /// microseconds; each tick is late by a pseudo-random amount up to it.
+  double jitter_us = 0.0;
 };
 
 struct SimulationConfig {

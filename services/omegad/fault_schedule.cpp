@@ -2,6 +2,8 @@
 
 #include <limits>
 
+#include "gpio/stoppable_sleep.hpp"
+
 #include "i2c/fake_i2c_bus.hpp"
 #include "mpu9150/fake_mpu9150.hpp"
 
@@ -22,6 +24,15 @@ MonoNs seconds_to_ns(double s) {
 /// FakeMpu9150 count in transfers and strobes).
 constexpr std::uint32_t kUntilOff = std::numeric_limits<std::uint32_t>::max();
 
+/// SplitMix64's finaliser: a well-spread value from a counter, the same on
+/// every run.
+std::uint64_t spread(std::uint64_t x) noexcept {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
 }  // namespace
 
 std::string_view to_string(FaultPhase phase) noexcept {
@@ -40,10 +51,12 @@ ImuSample ShockableSource::sample(MonoNs t) {
 }
 
 FaultInjectingTrigger::FaultInjectingTrigger(std::unique_ptr<Trigger> inner, Clock& clock,
-                                             MonoNs start_ns, const std::vector<SimFault>& faults,
+                                             MonoNs start_ns, MonoNs period_ns,
+                                             const std::vector<SimFault>& faults,
                                              FaultTargets targets)
     : inner_(std::move(inner)),
       clock_(clock),
+      period_ns_(period_ns),
       targets_(targets),
       slots_(std::make_unique<Slot[]>(faults.size())),
       count_(faults.size()) {
@@ -76,12 +89,31 @@ void FaultInjectingTrigger::switch_fault(const Slot& slot, bool on) noexcept {
     case SimFaultKind::kStuck: chip.set_stuck_output(on); break;
     case SimFaultKind::kSaturate: targets_.sources[i]->set_shock(on); break;
     case SimFaultKind::kFsync: chip.miss_strobes(on ? kUntilOff : 0); break;
+    case SimFaultKind::kJitter:
+      jitter_ns_ = on ? static_cast<MonoNs>(slot.spec.jitter_us * 1e3) : 0;
+      break;
   }
 }
 
+bool FaultInjectingTrigger::delay_next_tick() noexcept {
+  delay_ns_ = 0;
+  if (jitter_ns_ <= 0 || schedule_origin_ns_ == 0) return true;
+  const auto span = static_cast<std::uint64_t>(jitter_ns_) + 1;
+  delay_ns_ = static_cast<MonoNs>(spread(++draws_) % span);
+  const MonoNs deadline = schedule_origin_ns_ + static_cast<MonoNs>(next_index_) * period_ns_;
+  return sleep_until_unless_stopped(clock_, deadline + delay_ns_, stop_, kDefaultStopPollNs);
+}
+
 WaitResult FaultInjectingTrigger::wait(Tick& tick, MonoNs timeout_ns) noexcept {
+  if (!delay_next_tick()) return WaitResult::kStopped;
   const WaitResult result = inner_->wait(tick, timeout_ns);
   if (result != WaitResult::kTick) return result;
+  // A tick the delay pushed past the inner trigger's lateness bound was
+  // missed: this one came on time.
+  const MonoNs delay = tick.missed > 0 ? 0 : delay_ns_;
+  const MonoNs origin = tick.t_ns - delay - static_cast<MonoNs>(tick.index) * period_ns_;
+  if (schedule_origin_ns_ == 0 || origin < schedule_origin_ns_) schedule_origin_ns_ = origin;
+  next_index_ = tick.index + 1;
   // Between the strobe and this tick's reads: each fault switched here acts
   // on this pair's transfers first.
   const MonoNs now = clock_.now();

@@ -58,14 +58,22 @@ struct FaultTargets {
   std::array<std::uint8_t, 2> addresses{};
 };
 
+/// A "jitter" fault delays each tick before the inner trigger sees it: the
+/// inner trigger, waking past its deadline, strobes at once (or, later than
+/// its lateness bound, counts the tick missed), so the strobe and the tick's
+/// timestamp are late together, as with a trigger that jitters.
 class FaultInjectingTrigger final : public Trigger {
  public:
-  /// Times in `faults` are after `start_ns`.
+  /// Times in `faults` are after `start_ns`; period_ns is the inner trigger's.
   FaultInjectingTrigger(std::unique_ptr<Trigger> inner, Clock& clock, MonoNs start_ns,
-                        const std::vector<SimFault>& faults, FaultTargets targets);
+                        MonoNs period_ns, const std::vector<SimFault>& faults,
+                        FaultTargets targets);
 
   WaitResult wait(Tick& tick, MonoNs timeout_ns) noexcept override;
-  void stop() noexcept override { inner_->stop(); }
+  void stop() noexcept override {
+    stop_.store(true, std::memory_order_release);
+    inner_->stop();
+  }
   [[nodiscard]] bool hardware_synchronous() const noexcept override {
     return inner_->hardware_synchronous();
   }
@@ -87,9 +95,21 @@ class FaultInjectingTrigger final : public Trigger {
   };
 
   void switch_fault(const Slot& slot, bool on) noexcept;
+  /// Sleeps past the inner trigger's next deadline by a pseudo-random part
+  /// of jitter_ns_; false if stopped meanwhile.
+  bool delay_next_tick() noexcept;
 
   std::unique_ptr<Trigger> inner_;
   Clock& clock_;
+  MonoNs period_ns_;
+  std::atomic<bool> stop_{false};
+  MonoNs jitter_ns_ = 0;  ///< 0: no jitter fault active
+  /// The inner trigger's schedule, deadline k = schedule_origin_ns_ + k x
+  /// period (the earliest tick seen, its delay taken off); 0: no tick yet.
+  MonoNs schedule_origin_ns_ = 0;
+  std::uint64_t next_index_ = 0;
+  MonoNs delay_ns_ = 0;  ///< added before the tick being waited for
+  std::uint64_t draws_ = 0;
   FaultTargets targets_;
   std::unique_ptr<Slot[]> slots_;
   std::size_t count_ = 0;

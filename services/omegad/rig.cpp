@@ -338,8 +338,8 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
                          .chips = {chips_[0].get(), chips_[1].get()},
                          .sources = {shockable_[0].get(), shockable_[1].get()},
                          .addresses = config.sensors.addresses};
-    auto injecting = std::make_unique<FaultInjectingTrigger>(std::move(trigger_), clock, start_ns,
-                                                             s.faults, targets);
+    auto injecting = std::make_unique<FaultInjectingTrigger>(
+        std::move(trigger_), clock, start_ns, plan.tick_period_ns, s.faults, targets);
     fault_schedule_ = injecting.get();
     trigger_ = std::move(injecting);
   }

@@ -296,6 +296,26 @@ TEST(Config, ABadSimulationFaultNamesItsIndexAndKey) {
   EXPECT_NE(typo.find("simulation.faults[0].for"), std::string::npos) << typo;
 }
 
+TEST(Config, AJitterFaultNeedsItsAmplitudeAndNoOtherFaultTakesOne) {
+  const ConfigResult jitter = parse_config(
+      "[[simulation.faults]]\nkind = \"jitter\"\nat_s = 2\nfor_s = 1\njitter_us = 2000\n",
+      "f.toml");
+  ASSERT_TRUE(jitter.config.has_value()) << jitter.errors.front().to_string();
+  ASSERT_EQ(jitter.config->simulation.faults.size(), 1u);
+  EXPECT_EQ(jitter.config->simulation.faults[0].kind, SimFaultKind::kJitter);
+  EXPECT_DOUBLE_EQ(jitter.config->simulation.faults[0].jitter_us, 2000.0);
+
+  const std::string missing =
+      only_error(parse_config("[[simulation.faults]]\nkind = \"jitter\"\nat_s = 2\n", "f.toml"));
+  EXPECT_NE(missing.find("simulation.faults[0].jitter_us"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("microseconds"), std::string::npos) << missing;
+
+  const std::string misplaced = only_error(
+      parse_config("[[simulation.faults]]\nkind = \"nack\"\nat_s = 2\njitter_us = 5\n", "f.toml"));
+  EXPECT_NE(misplaced.find("simulation.faults[0].jitter_us"), std::string::npos) << misplaced;
+  EXPECT_NE(misplaced.find("only to kind = \"jitter\""), std::string::npos) << misplaced;
+}
+
 TEST(Daemon, RootIsRefusedWithTheWayOut) {
   const std::string refusal = refuse_root(0, false);
   EXPECT_NE(refusal.find("refusing to run as root"), std::string::npos);

@@ -72,13 +72,14 @@ struct FaultRun {
   }
 };
 
-FaultRun run_fault(const std::string& kind, int sensor, double at_s, double for_s,
-                   double settle_s) {
+/// `extra`: more keys of the fault's table, one "key = value" line each.
+FaultRun run_fault(const std::string& kind, int sensor, double at_s, double for_s, double settle_s,
+                   const std::string& extra = "") {
   TempDir dir;
   const std::string text = SimConfig().text() + "\n[[simulation.faults]]\nkind = \"" + kind +
                            "\"\nsensor = " + std::to_string(sensor) +
                            "\nat_s = " + std::to_string(at_s) +
-                           "\nfor_s = " + std::to_string(for_s) + "\n";
+                           "\nfor_s = " + std::to_string(for_s) + "\n" + extra;
   DaemonProcess daemon(dir, text);
   FaultRun run;
   if (!daemon.wait_ready()) {
@@ -291,6 +292,59 @@ TEST(Faults, BrokenFsyncWire) {
             run.fault["ticks"].get<std::uint64_t>() - 1);
   // Afterwards as before: a busy machine may make the odd read late.
   EXPECT_LE(misaligned_after, after / 20) << "the tags come back with the wire";
+}
+
+TEST(Faults, TriggerThatJitters) {
+  // Each tick up to 2.4 ms late at 200 pairs/s (5 ms): spacings from 2.6 to
+  // 7.4 ms, under the trigger's lateness bound (half a period): none is lost.
+  constexpr std::int64_t kPeriodNs = 5'000'000;
+  const FaultRun run = run_fault("jitter", 2, 2.0, 1.0, 1.0, "jitter_us = 2400\n");
+  expect_served_throughout(run);
+  EXPECT_EQ(run.status["acquisition"]["sensor_faults"], 0) << "the sensors are not touched";
+  const std::int64_t on = run.fault["applied_mono_ns"].get<std::int64_t>();
+  const std::int64_t off = run.fault["cleared_mono_ns"].get<std::int64_t>();
+  const auto pairs_counted = run.status["acquisition"]["pairs"].get<std::uint64_t>();
+  std::size_t inside = 0;
+  std::size_t irregular_inside = 0;
+  std::size_t with_omega_inside = 0;
+  std::size_t before = 0;
+  std::size_t irregular_before = 0;
+  std::uint64_t irregular_seen = 0;  ///< of the pairs STATUS counted
+  for (const json& m : run.messages) {
+    const bool irregular = has_flag(m, "irregular_tick");
+    if (irregular && m["seq"].get<std::uint64_t>() < pairs_counted) ++irregular_seen;
+    if (t_of(m) > on + kPeriodNs && t_of(m) <= off) {
+      ++inside;
+      if (irregular) ++irregular_inside;
+      // Uneven steps, not bad data: the estimate is still made.
+      if (m.contains("omega") && m["omega"].is_number()) ++with_omega_inside;
+    }
+    if (t_of(m) < on) {
+      ++before;
+      if (irregular) ++irregular_before;
+    }
+  }
+  std::printf("[ figure   ] irregular ticks: %zu of %zu pairs in the fault, %zu of %zu before it\n",
+              irregular_inside, inside, irregular_before, before);
+  ASSERT_GT(inside, 150u);
+  ASSERT_GT(before, 150u);
+  // About (1 - 1.25 / 2.4)^2 = 23 % of the spacings are off by over 1.25 ms.
+  // A loaded machine makes some of its own (the flag shows any trigger's
+  // jitter, the wake-up latency included): the fault's must stand out.
+  EXPECT_GT(irregular_inside, inside / 8) << "a jittering trigger shows in the flags";
+  EXPECT_GT(irregular_inside * before, 2 * irregular_before * inside);
+  EXPECT_GE(with_omega_inside, inside * 95 / 100);
+  // STATUS counts every flagged pair: those the watcher saw, and at most
+  // every pair before its first.
+  const auto counted = run.status["acquisition"]["irregular_ticks"].get<std::uint64_t>();
+  const auto first_seen = run.messages.front()["seq"].get<std::uint64_t>();
+  EXPECT_GE(counted, irregular_seen);
+  EXPECT_LE(counted, irregular_seen + first_seen + 1);  // + 1: one snapshot is not one instant
+  const json& spacing = run.status["tick_interval_error_ns"];
+  EXPECT_GT(spacing["max"].get<std::int64_t>(), 1'500'000) << spacing.dump();
+  const double recovery = run.recovery_s("irregular_tick");
+  report_figure("trigger jitter, even spacing again after it ends", recovery);
+  EXPECT_LT(recovery, 0.05);
 }
 
 }  // namespace
