@@ -26,9 +26,9 @@
 namespace {
 
 using nlohmann::json;
+using omega::kRadToDeg;
 using omega::ctl::await_class;
 using omega::ctl::Connection;
-using omega::kRadToDeg;
 using omega::ctl::kReplyTimeoutMs;
 using omega::ctl::Reply;
 
