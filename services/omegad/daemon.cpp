@@ -44,6 +44,14 @@ std::string plural(std::uint64_t n, std::string_view one, std::string_view many)
   return fmt::format("{} {}", n, n == 1 ? one : many);
 }
 
+ordered_json duration_json(const DurationStats& d) {
+  return {{"count", d.count},
+          {"min", d.min_ns},
+          {"median", d.median_ns},
+          {"p99", d.p99_ns},
+          {"max", d.max_ns}};
+}
+
 class Daemon {
  public:
   Daemon(Config config, const DaemonOptions& options, std::shared_ptr<spdlog::logger> log)
@@ -480,16 +488,8 @@ ordered_json Daemon::status_json() const {
                       {"timeouts", c.timeouts},
                       {"trigger_errors", c.trigger_errors},
                       {"irregular_ticks", c.irregular_ticks}};
-  s["tick_interval_error_ns"] = {{"count", c.tick_interval_error.count},
-                                 {"min", c.tick_interval_error.min_ns},
-                                 {"median", c.tick_interval_error.median_ns},
-                                 {"p99", c.tick_interval_error.p99_ns},
-                                 {"max", c.tick_interval_error.max_ns}};
-  s["skew_ns"] = {{"count", c.skew.count},
-                  {"min", c.skew.min_ns},
-                  {"median", c.skew.median_ns},
-                  {"p99", c.skew.p99_ns},
-                  {"max", c.skew.max_ns}};
+  s["tick_interval_error_ns"] = duration_json(c.tick_interval_error);
+  s["skew_ns"] = duration_json(c.skew);
   SamplerSnapshot snap;
   const bool have_snapshot = sampler_->snapshot(snap);
   ordered_json sensors = ordered_json::array();

@@ -6,6 +6,7 @@
 
 #include "i2c/fake_i2c_bus.hpp"
 #include "mpu9150/fake_mpu9150.hpp"
+#include "omega/sim/noise.hpp"
 
 namespace omega::service {
 namespace {
@@ -23,15 +24,6 @@ MonoNs seconds_to_ns(double s) {
 /// A fault knob's count meaning "until switched off" (FakeI2cBus and
 /// FakeMpu9150 count in transfers and strobes).
 constexpr std::uint32_t kUntilOff = std::numeric_limits<std::uint32_t>::max();
-
-/// SplitMix64's finaliser: a well-spread value from a counter, the same on
-/// every run.
-std::uint64_t spread(std::uint64_t x) noexcept {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 }  // namespace
 
@@ -99,7 +91,7 @@ bool FaultInjectingTrigger::delay_next_tick() noexcept {
   delay_ns_ = 0;
   if (jitter_ns_ <= 0 || schedule_origin_ns_ == 0) return true;
   const auto span = static_cast<std::uint64_t>(jitter_ns_) + 1;
-  delay_ns_ = static_cast<MonoNs>(spread(++draws_) % span);
+  delay_ns_ = static_cast<MonoNs>(sim::splitmix64(++draws_) % span);
   const MonoNs deadline = schedule_origin_ns_ + static_cast<MonoNs>(next_index_) * period_ns_;
   return sleep_until_unless_stopped(clock_, deadline + delay_ns_, stop_, kDefaultStopPollNs);
 }
