@@ -8,7 +8,9 @@ find_package(CLI11 2.1 REQUIRED)
 find_package(Threads REQUIRED)
 
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(GPIODCXX REQUIRED IMPORTED_TARGET libgpiodcxx>=1.6)
+# Any version here: drivers/gpio/CMakeLists.txt picks the backend for it, or
+# stops with the versions that are supported.
+pkg_check_modules(GPIODCXX REQUIRED IMPORTED_TARGET libgpiodcxx)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 # libi2c (package libi2c-dev) ships neither a .pc file nor a CMake config.

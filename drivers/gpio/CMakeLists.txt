@@ -10,15 +10,21 @@ target_sources(omega_drivers PRIVATE
   fake_gpio.cpp
   fake_trigger.cpp)
 
-if(GPIODCXX_VERSION VERSION_LESS 2)
+# libgpiod 1.x (Debian 12, Raspberry Pi OS bookworm) and 2.x (Debian 13, Pi OS
+# trixie) have different C++ APIs; each has its backend, behind one interface
+# (gpio_line.hpp). Any other major version has an API neither backend knows.
+if(GPIODCXX_VERSION VERSION_GREATER_EQUAL 1.6 AND GPIODCXX_VERSION VERSION_LESS 2)
   set(omega_gpio_backend gpiod_v1_lines.cpp)
+elseif(GPIODCXX_VERSION VERSION_GREATER_EQUAL 2 AND GPIODCXX_VERSION VERSION_LESS 3)
+  set(omega_gpio_backend gpiod_v2_lines.cpp)
 else()
   message(FATAL_ERROR
-    "libgpiodcxx ${GPIODCXX_VERSION} found, but omegad supports only libgpiod 1.x (1.6 on Debian 12 "
-    "and Raspberry Pi OS bookworm) so far: the 2.x API (Debian 13, Pi OS trixie) needs its own "
-    "backend beside drivers/gpio/gpiod_v1_lines.cpp. Build against libgpiod-dev 1.6, or point "
-    "PKG_CONFIG_PATH at a libgpiod 1.x installation.")
+    "libgpiodcxx ${GPIODCXX_VERSION} found, but omegad supports libgpiod 1.6.x (Debian 12, "
+    "Raspberry Pi OS bookworm: drivers/gpio/gpiod_v1_lines.cpp) and 2.x (Debian 13, Raspberry "
+    "Pi OS trixie: drivers/gpio/gpiod_v2_lines.cpp). Install the libgpiod-dev of one of those "
+    "releases, or point PKG_CONFIG_PATH at a libgpiod of a supported version.")
 endif()
-target_sources(omega_drivers PRIVATE ${omega_gpio_backend})
-set_source_files_properties(${omega_gpio_backend} PROPERTIES
-  COMPILE_DEFINITIONS "OMEGA_GPIOD_VERSION=\"${GPIODCXX_VERSION}\"")
+message(STATUS "GPIO backend: libgpiod ${GPIODCXX_VERSION} (drivers/gpio/${omega_gpio_backend})")
+target_sources(omega_drivers PRIVATE gpio_backend_support.cpp ${omega_gpio_backend})
+# On the target, not the source: a unity build drops a source's own definitions.
+target_compile_definitions(omega_drivers PRIVATE OMEGA_GPIOD_VERSION="${GPIODCXX_VERSION}")

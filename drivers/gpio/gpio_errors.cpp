@@ -1,21 +1,14 @@
 #include "gpio/gpio_errors.hpp"
 
-#include <algorithm>
-#include <cctype>
+#include "gpio/gpio_backend_support.hpp"
 
 namespace omega {
 namespace {
 
-bool is_offset(std::string_view line) {
-  return !line.empty() && std::all_of(line.begin(), line.end(), [](char c) {
-    return std::isdigit(static_cast<unsigned char>(c));
-  });
-}
-
 // "line 17 on gpiochip0" or "line 'GPIO17' on gpiochip0".
 std::string line_on_chip(const GpioLineSpec& spec) {
   std::string s = "line ";
-  s += is_offset(spec.line) ? spec.line : "'" + spec.line + "'";
+  s += is_line_offset(spec.line) ? spec.line : "'" + spec.line + "'";
   s += " on ";
   s += spec.chip;
   return s;
@@ -59,7 +52,7 @@ GpioLineError gpio_permission_error(const GpioLineSpec& spec, std::string_view w
 GpioLineError gpio_no_line_error(const GpioLineSpec& spec, std::string_view chip_label,
                                  unsigned num_lines) {
   std::string m;
-  if (is_offset(spec.line)) {
+  if (is_line_offset(spec.line)) {
     m = "line " + spec.line + " does not exist on " + spec.chip;
   } else {
     m = "no line named '" + spec.line + "' on " + spec.chip;

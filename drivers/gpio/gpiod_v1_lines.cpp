@@ -11,48 +11,27 @@
 //  - The v1 event queue holds 16 events and silently drops new ones when full,
 //    and v1 events have no sequence number: lost edges can only be inferred
 //    from timing (GpioInTrigger does that).
-#include <poll.h>
-#include <sys/eventfd.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <ctime>
-#include <filesystem>
 #include <gpiod.hpp>
 #include <system_error>
 
+#include "gpio/gpio_backend_support.hpp"
 #include "gpio/gpio_errors.hpp"
 #include "gpio/gpio_line.hpp"
 
 #ifndef OMEGA_GPIOD_VERSION
-#define OMEGA_GPIOD_VERSION "1.x"
+#error "OMEGA_GPIOD_VERSION (the libgpiod version found) comes from drivers/gpio/CMakeLists.txt"
 #endif
 
 namespace omega {
 namespace {
 
-std::string errno_text(int err) {
-  return std::error_code(err, std::generic_category()).message();
-}
-
 MonoNs clock_ns(clockid_t id) noexcept {
   timespec ts{};
   clock_gettime(id, &ts);
   return static_cast<MonoNs>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
-}
-
-bool any_gpiochip_present() {
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator("/dev", ec)) {
-    if (entry.path().filename().string().rfind("gpiochip", 0) == 0) return true;
-  }
-  return false;
-}
-
-bool is_offset(const std::string& line) {
-  return !line.empty() && line.find_first_not_of("0123456789") == std::string::npos;
 }
 
 gpiod::chip open_chip(const GpioLineSpec& spec) {
@@ -69,7 +48,7 @@ gpiod::chip open_chip(const GpioLineSpec& spec) {
 
 gpiod::line find_line(const gpiod::chip& chip, const GpioLineSpec& spec) {
   gpiod::line line;
-  if (is_offset(spec.line)) {
+  if (is_line_offset(spec.line)) {
     // More digits than any chip has lines: not worth parsing (and stoul would throw).
     const unsigned long offset = spec.line.size() > 6 ? ~0ul : std::stoul(spec.line);
     if (offset >= chip.num_lines()) throw gpio_no_line_error(spec, chip.label(), chip.num_lines());
@@ -105,12 +84,6 @@ void request_line(gpiod::line& line, const gpiod::line_request& request, int def
   }
 }
 
-std::string describe_line(const GpioLineSpec& spec, const gpiod::line& line) {
-  std::string s = "line " + std::to_string(line.offset());
-  if (!is_offset(spec.line)) s += " ('" + spec.line + "')";
-  return s + " on " + spec.chip;
-}
-
 class GpiodOutputLine final : public GpioOutputLine {
  public:
   GpiodOutputLine(const GpioLineSpec& spec, bool initial_high)
@@ -119,7 +92,7 @@ class GpiodOutputLine final : public GpioOutputLine {
     request.consumer = spec.consumer;
     request.request_type = gpiod::line_request::DIRECTION_OUTPUT;
     request_line(line_, request, initial_high ? 1 : 0, spec, "output");
-    description_ = describe_line(spec, line_);
+    description_ = describe_requested_line(spec, line_.offset());
   }
   ~GpiodOutputLine() override {
     try {
@@ -167,15 +140,10 @@ class GpiodEdgeInput final : public GpioEdgeInput {
       case GpioBias::kPullDown: request.flags = gpiod::line_request::FLAG_BIAS_PULL_DOWN; break;
     }
     request_line(line_, request, 0, spec, "edge input");
-    description_ = describe_line(spec, line_);
-    wake_fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-    if (wake_fd_ < 0) {
-      throw std::system_error(errno, std::generic_category(),
-                              "eventfd for waking the " + description_ + " wait");
-    }
+    description_ = describe_requested_line(spec, line_.offset());
+    waiter_ = std::make_unique<EdgeWaiter>(description_);
   }
   ~GpiodEdgeInput() override {
-    close(wake_fd_);
     try {
       line_.release();
     } catch (const std::system_error&) {
@@ -191,19 +159,8 @@ class GpiodEdgeInput final : public GpioEdgeInput {
     } catch (const std::system_error&) {
       return GpioWaitResult::kError;
     }
-    pollfd fds[2] = {{event_fd, POLLIN | POLLPRI, 0}, {wake_fd_, POLLIN, 0}};
-    const MonoNs deadline = clock_ns(CLOCK_MONOTONIC) + (timeout_ns > 0 ? timeout_ns : 0);
-    for (;;) {
-      const MonoNs left = std::max<MonoNs>(0, deadline - clock_ns(CLOCK_MONOTONIC));
-      timespec ts{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};
-      const int rc = ppoll(fds, 2, &ts, nullptr);
-      if (rc < 0 && errno == EINTR) continue;  // the remaining time is recomputed from the deadline
-      if (rc < 0) return GpioWaitResult::kError;
-      if (rc == 0) return GpioWaitResult::kTimeout;
-      break;
-    }
-    if (fds[1].revents != 0) return GpioWaitResult::kInterrupted;
-    if ((fds[0].revents & (POLLERR | POLLHUP | POLLNVAL)) != 0) return GpioWaitResult::kError;
+    const GpioWaitResult ready = waiter_->wait_readable(event_fd, timeout_ns);
+    if (ready != GpioWaitResult::kEdge) return ready;
     try {
       const gpiod::line_event event = line_.event_read();
       out.t_ns = to_monotonic(static_cast<MonoNs>(event.timestamp.count()));
@@ -214,11 +171,7 @@ class GpiodEdgeInput final : public GpioEdgeInput {
     }
   }
 
-  void interrupt() noexcept override {
-    const std::uint64_t one = 1;
-    // The counter stays non-zero: every later poll sees the wake too.
-    [[maybe_unused]] const ssize_t n = write(wake_fd_, &one, sizeof one);
-  }
+  void interrupt() noexcept override { waiter_->interrupt(); }
 
   [[nodiscard]] std::string describe() const override { return description_; }
 
@@ -235,7 +188,7 @@ class GpiodEdgeInput final : public GpioEdgeInput {
   gpiod::chip chip_;
   gpiod::line line_;
   std::string description_;
-  int wake_fd_ = -1;
+  std::unique_ptr<EdgeWaiter> waiter_;
 };
 
 }  // namespace

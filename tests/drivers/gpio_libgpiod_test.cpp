@@ -43,8 +43,10 @@ GpioLineError expect_line_error(Open open) {
 
 const GpioLineSpec kMissing{.chip = "gpiochip-omega-test", .line = "17", .consumer = "omegad-test"};
 
-TEST(LibgpiodBackend, NamesItself) {
-  EXPECT_TRUE(contains(std::string(gpio_backend_name()), "libgpiod 1.")) << gpio_backend_name();
+// The backend configure picked is the one for the libgpiod it found (1.x on
+// Debian 12, 2.x on Debian 13), and it says which in the start-up log.
+TEST(LibgpiodBackend, NamesTheVersionItWasBuiltFor) {
+  EXPECT_EQ(std::string(gpio_backend_name()), "libgpiod " OMEGA_EXPECTED_GPIOD_VERSION);
 }
 
 TEST(LibgpiodBackend, AMissingChipIsAClearErrorForOutputs) {

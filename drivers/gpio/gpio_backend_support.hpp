@@ -1,0 +1,44 @@
+// What both libgpiod backends (gpiod_v1_lines.cpp, gpiod_v2_lines.cpp) share
+// and what does not depend on libgpiod's API: how a line is named, whether the
+// machine has GPIO at all, and the interruptible wait on an event descriptor.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "gpio/gpio_line.hpp"
+
+namespace omega {
+
+/// True for a line given by offset ("17"), false for one given by name ("GPIO17").
+bool is_line_offset(std::string_view line) noexcept;
+/// strerror's wording of an errno value.
+std::string errno_text(int err);
+/// Whether this machine has any /dev/gpiochip* at all (the fix a missing chip
+/// calls for depends on it).
+bool any_gpiochip_present();
+/// "line 17 on gpiochip0" or "line 17 ('GPIO17') on gpiochip0" once the
+/// offset of a named line is known.
+std::string describe_requested_line(const GpioLineSpec& spec, unsigned offset);
+
+/// Waits for a line's event descriptor to become readable, and lets another
+/// thread cut every wait short (GpioEdgeInput::interrupt()) through an eventfd
+/// whose counter, once written, stays non-zero.
+class EdgeWaiter {
+ public:
+  /// `what` names the line in the error thrown when no eventfd can be made.
+  explicit EdgeWaiter(const std::string& what);
+  ~EdgeWaiter();
+  EdgeWaiter(const EdgeWaiter&) = delete;
+  EdgeWaiter& operator=(const EdgeWaiter&) = delete;
+
+  /// kEdge: `event_fd` is readable. Waits at most timeout_ns (0 only polls);
+  /// a signal does not shorten the wait.
+  GpioWaitResult wait_readable(int event_fd, MonoNs timeout_ns) const noexcept;
+  void interrupt() noexcept;
+
+ private:
+  int wake_fd_ = -1;
+};
+
+}  // namespace omega
