@@ -11,7 +11,9 @@ build=${1:-build-fuzz}
 seconds=${2:-60}
 targets=(request config calibration recording)
 
-"$src/packaging/scripts/apt-ensure.sh" fuzz clang libclang-rt-14-dev
+# clang and its runtime (libFuzzer, the sanitizers) in the release's default version:
+# 14 on Debian 12, 19 on Debian 13.
+"$src/packaging/scripts/apt-ensure.sh" fuzz clang libclang-rt-dev
 
 CXX=clang++ cmake -S "$src" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DOMEGA_BUILD_FUZZERS=ON -DOMEGA_BUILD_TESTS=OFF -DOMEGA_BUILD_BENCH=OFF >/dev/null
