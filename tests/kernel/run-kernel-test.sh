@@ -6,7 +6,7 @@
 #   tests/kernel/run-kernel-test.sh [BUILD_DIR]      (default: build)
 #
 # BUILD_DIR must hold a native build (packaging/scripts/build.sh BUILD_DIR).
-# Needs: qemu-system-x86, busybox-static, kmod, cpio and the headers of the
+# Needs: qemu-system-x86, busybox-static, kmod, cpio, xz-utils and the headers of the
 # kernel it boots, installed here when missing; the kernel image and the
 # kernel source (for gpio-sim, which Debian does not build) are downloaded as
 # packages into BUILD_DIR/kernel-test and unpacked there, never installed.
@@ -42,7 +42,7 @@ version=$(apt-cache policy "linux-image-$abi" | awk '/Candidate:/ {print $2}')
 series=$(echo "$abi" | cut -d. -f1,2)
 echo "kernel test: Linux $abi ($version)"
 
-"$src/packaging/scripts/apt-ensure.sh" "kernel test" qemu-system-x86 busybox-static kmod cpio \
+"$src/packaging/scripts/apt-ensure.sh" "kernel test" qemu-system-x86 busybox-static kmod cpio xz-utils \
   "linux-headers-$abi"
 
 mkdir -p "$work"
@@ -53,6 +53,11 @@ if [ ! -f "$kernel_dir/boot/vmlinuz-$abi" ]; then
   apt-get download "linux-image-$abi=$version"
   dpkg-deb -x linux-image-"$abi"_*.deb "$kernel_dir"
   rm -f linux-image-*.deb
+  # Debian 13's kernel packages put the modules under usr/lib/modules (Debian
+  # 12's under lib/modules); depmod -b and modprobe -d look under lib/.
+  if [ ! -e "$kernel_dir/lib" ] && [ -d "$kernel_dir/usr/lib/modules" ]; then
+    ln -s usr/lib "$kernel_dir/lib"
+  fi
   # The package leaves modules.dep to its postinst: make it here.
   depmod -b "$kernel_dir" "$abi"
 fi
@@ -90,9 +95,14 @@ cp "$src/tests/kernel/guest/init" "$initramfs/init"
 for module in virtio_pci 9pnet_virtio 9p i2c-dev i2c-stub configfs; do
   modprobe -d "$kernel_dir" -S "$abi" --show-depends "$module" | awk '$1 == "insmod" {print $2}'
 done | awk '!seen[$0]++' > "$work/modules.list"
+# Debian 13 compresses its modules with xz, which busybox's insmod cannot read.
 while read -r ko; do
-  cp "$ko" "$initramfs/modules/"
-  basename "$ko" >> "$initramfs/modules/order"
+  name=$(basename "$ko")
+  case $name in
+    *.ko.xz) name=${name%.xz}; xz -dc "$ko" > "$initramfs/modules/$name" ;;
+    *) cp "$ko" "$initramfs/modules/" ;;
+  esac
+  echo "$name" >> "$initramfs/modules/order"
 done < "$work/modules.list"
 cp "$module_dir/gpio-sim.ko" "$initramfs/modules/"
 echo gpio-sim.ko >> "$initramfs/modules/order"
