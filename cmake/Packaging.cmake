@@ -20,7 +20,20 @@ install(FILES services/clients/python/omegad_client.py services/clients/python/e
 # The Debian package: cpack -G DEB in the build directory.
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME omegad)
-set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+# A package is built for one Debian release: its dependencies are that
+# release's library packages (dpkg-shlibdeps), so the release goes into the
+# version as Debian's backports write it (0.1.0~bookworm1, 0.1.0~trixie1).
+# The release is the build machine's (or its root's): a cross build uses the
+# target's libraries of the same release, installed beside the native ones.
+file(STRINGS /etc/os-release omega_os_codename REGEX "^VERSION_CODENAME=" LIMIT_COUNT 1)
+string(REGEX REPLACE "^VERSION_CODENAME=\"?([a-z]*)\"?$" "\\1" omega_os_codename "${omega_os_codename}")
+set(OMEGA_DEB_RELEASE "${omega_os_codename}" CACHE STRING
+    "Debian release the package is built for, in its version (default: this machine's)")
+if(OMEGA_DEB_RELEASE)
+  set(CPACK_PACKAGE_VERSION "${PROJECT_VERSION}~${OMEGA_DEB_RELEASE}1")
+else()
+  set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+endif()
 set(CPACK_PACKAGE_CONTACT "omegad maintainers <omegad@localhost>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "angular velocity from two MPU-9150 accelerometers")
 set(CPACK_DEBIAN_PACKAGE_DESCRIPTION

@@ -13,9 +13,15 @@ cpack_log=$(cd "$build" && cpack -G DEB 2>&1) || { echo "$cpack_log" >&2; fail "
 deb=$(ls -t "$build"/omegad_*.deb | head -1)
 arch=$(dpkg-deb -f "$deb" Architecture)
 depends=$(dpkg-deb -f "$deb" Depends)
-echo "check-package: $deb: Architecture $arch; Depends $depends"
-expected=$(cmake -L -N "$build" 2>/dev/null | sed -n 's/^OMEGA_DEB_ARCH:STRING=//p')
+version=$(dpkg-deb -f "$deb" Version)
+echo "check-package: $deb: Version $version; Architecture $arch; Depends $depends"
+cache=$(cmake -L -N "$build" 2>/dev/null)
+expected=$(sed -n 's/^OMEGA_DEB_ARCH:STRING=//p' <<<"$cache")
 [ -z "$expected" ] || [ "$arch" = "$expected" ] || fail "$deb is labelled $arch, built for $expected"
+# The release its dependencies were resolved against is in the version.
+release=$(sed -n 's/^OMEGA_DEB_RELEASE:STRING=//p' <<<"$cache")
+[ -z "$release" ] || [[ $version == *"~${release}1" ]] ||
+  fail "$deb has version $version, which does not name the release it was built on ($release)"
 for lib in libgpiod libi2c libspdlog libsystemd libtomlplusplus; do
   case $depends in *"$lib"*) ;; *) fail "Depends lacks $lib (dpkg-shlibdeps did not run?): $depends" ;; esac
 done
@@ -26,6 +32,9 @@ grep -qx './conffiles' <<<"$control_files" || fail "no conffiles: /etc/omegad/om
 
 [ "$install" = --install ] || exit 0
 [ "$arch" = "$(dpkg --print-architecture)" ] || fail "cannot install a $arch package on $(dpkg --print-architecture)"
+here_release=$("$(dirname "$0")/debian-release.sh")
+[ -z "$release" ] || [ "$release" = "$here_release" ] ||
+  fail "cannot install a package built for $release on $here_release: build it there"
 as_root=()
 [ "$(id -u)" -eq 0 ] || as_root=(sudo)
 "${as_root[@]}" apt-get install -y -qq "$(realpath "$deb")" >/dev/null
