@@ -78,6 +78,7 @@ endif()
 add_subdirectory(src)
 add_subdirectory(drivers)
 add_subdirectory(services)
+add_subdirectory(packaging/man)
 
 if(OMEGA_BUILD_TESTS)
   enable_testing()

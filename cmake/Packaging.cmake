@@ -16,6 +16,14 @@ install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTE
 install(FILES config/sim.toml DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 install(FILES services/clients/python/omegad_client.py services/clients/python/example.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/omegad/python)
+# man omegad, man omegactl, man omegad.toml: gzipped at build time by
+# packaging/man/CMakeLists.txt.
+install(FILES ${PROJECT_BINARY_DIR}/packaging/man/omegad.8.gz
+        DESTINATION ${CMAKE_INSTALL_MANDIR}/man8)
+install(FILES ${PROJECT_BINARY_DIR}/packaging/man/omegactl.1.gz
+        DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+install(FILES ${PROJECT_BINARY_DIR}/packaging/man/omegad.toml.5.gz
+        DESTINATION ${CMAKE_INSTALL_MANDIR}/man5)
 
 # The Debian package: cpack -G DEB in the build directory.
 set(CPACK_GENERATOR DEB)
