@@ -1,4 +1,4 @@
-# Cross toolchain for arm64 Raspberry Pi OS (Debian bookworm multiarch).
+# Cross toolchain for arm64 Raspberry Pi OS (Debian bookworm or trixie multiarch).
 #   cmake -S . -B build-arm64 -G Ninja -DCMAKE_TOOLCHAIN_FILE=packaging/cross/aarch64-linux-gnu.cmake
 # Needs crossbuild-essential-arm64 and the :arm64 -dev packages of the libraries
 # (packaging/scripts/install-cross-deps.sh arm64), and qemu-user-static for ctest.
@@ -22,4 +22,7 @@ set(ENV{PKG_CONFIG_PATH} "")
 # /usr/aarch64-linux-gnu the loader would be the cross toolchain's
 # (libc6-arm64-cross, another glibc build) and libc the multiarch one; that
 # mix hangs or crashes in the first pthread_create.
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64-static;-L;/)
+# Debian 12's qemu-user-static names it qemu-aarch64-static; Debian 13's
+# qemu-user ships the same static binary as qemu-aarch64.
+find_program(OMEGA_QEMU_USER NAMES qemu-aarch64-static qemu-aarch64 REQUIRED)
+set(CMAKE_CROSSCOMPILING_EMULATOR ${OMEGA_QEMU_USER};-L;/)

@@ -1,4 +1,4 @@
-# Cross toolchain for armhf Raspberry Pi OS (Debian bookworm multiarch).
+# Cross toolchain for armhf Raspberry Pi OS (Debian bookworm or trixie multiarch).
 #   cmake -S . -B build-armhf -G Ninja -DCMAKE_TOOLCHAIN_FILE=packaging/cross/arm-linux-gnueabihf.cmake
 # Needs crossbuild-essential-armhf and the :armhf -dev packages of the libraries
 # (packaging/scripts/install-cross-deps.sh armhf), and qemu-user-static for ctest.
@@ -25,4 +25,7 @@ set(ENV{PKG_CONFIG_PATH} "")
 # /usr/arm-linux-gnueabihf the loader would be the cross toolchain's
 # (libc6-armhf-cross, another glibc build) and libc the multiarch one; that
 # mix hangs or crashes in the first pthread_create.
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-arm-static;-L;/)
+# Debian 12's qemu-user-static names it qemu-arm-static; Debian 13's
+# qemu-user ships the same static binary as qemu-arm.
+find_program(OMEGA_QEMU_USER NAMES qemu-arm-static qemu-arm REQUIRED)
+set(CMAKE_CROSSCOMPILING_EMULATOR ${OMEGA_QEMU_USER};-L;/)
