@@ -1,7 +1,8 @@
 // The two GPIO line roles a trigger needs, kept free of any libgpiod type.
 //
 // Every libgpiod call lives behind these interfaces, in one backend source
-// chosen at configure time (gpiod_v1_lines.cpp for libgpiod 1.x). The fakes
+// chosen at configure time (gpiod_v1_lines.cpp for libgpiod 1.6,
+// gpiod_v2_lines.cpp for 2.x; drivers/gpio/CMakeLists.txt). The fakes
 // (fake_gpio.hpp) implement the same interfaces for tests and the simulated rig.
 #pragma once
 
@@ -64,7 +65,7 @@ std::unique_ptr<GpioOutputLine> open_gpio_output(const GpioLineSpec& spec,
                                                  bool initial_high = false);
 std::unique_ptr<GpioEdgeInput> open_gpio_edge_input(const GpioLineSpec& spec, GpioEdge edge,
                                                     GpioBias bias = GpioBias::kAsIs);
-/// "libgpiod 1.6.3", for the start-up log.
+/// "libgpiod 1.6.3" or "libgpiod 2.2.1", for the start-up log.
 std::string_view gpio_backend_name() noexcept;
 
 }  // namespace omega

@@ -9,6 +9,8 @@ build=${1:?usage: check-package.sh BUILD_DIR [--install]}
 install=${2:-}
 fail() { echo "check-package: $*" >&2; exit 1; }
 
+# CPack's DEB generator runs dpkg-shlibdeps, and needs file(1) to find what to run it on.
+"$(dirname "$0")/apt-ensure.sh" "packaging" file dpkg-dev
 cpack_log=$(cd "$build" && cpack -G DEB 2>&1) || { echo "$cpack_log" >&2; fail "cpack failed"; }
 deb=$(ls -t "$build"/omegad_*.deb | head -1)
 arch=$(dpkg-deb -f "$deb" Architecture)
@@ -37,7 +39,7 @@ here_release=$("$(dirname "$0")/debian-release.sh")
   fail "cannot install a package built for $release on $here_release: build it there"
 as_root=()
 [ "$(id -u)" -eq 0 ] || as_root=(sudo)
-"${as_root[@]}" apt-get install -y -qq "$(realpath "$deb")" >/dev/null
+"${as_root[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "$(realpath "$deb")" >/dev/null
 /usr/bin/omegad --version
 /usr/bin/omegactl --help >/dev/null
 /usr/bin/omegad --check-config /etc/omegad/omegad.toml
