@@ -46,6 +46,20 @@ std::string describe_requested_line(const GpioLineSpec& spec, unsigned offset) {
   return s + " on " + spec.chip;
 }
 
+GpioLineError chip_open_error(const GpioLineSpec& spec, int err) {
+  if (err == EACCES || err == EPERM) return gpio_permission_error(spec, "opening the chip");
+  // libgpiod checks that the node is a GPIO character device: another gives ENOTTY or ENODEV.
+  if (err == ENOTTY || err == ENODEV) return gpio_not_a_chip_error(spec, errno_text(err));
+  return gpio_no_chip_error(spec, errno_text(err), any_gpiochip_present());
+}
+
+GpioLineError line_request_error(const GpioLineSpec& spec, int err, std::string_view direction,
+                                 const std::function<std::string()>& holder) {
+  if (err == EBUSY) return gpio_busy_error(spec, holder());
+  if (err == EACCES || err == EPERM) return gpio_permission_error(spec, "requesting the line");
+  return gpio_request_error(spec, direction, errno_text(err));
+}
+
 EdgeWaiter::EdgeWaiter(const std::string& what) {
   wake_fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
   if (wake_fd_ < 0) {

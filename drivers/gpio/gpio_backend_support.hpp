@@ -3,9 +3,11 @@
 // machine has GPIO at all, and the interruptible wait on an event descriptor.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <string_view>
 
+#include "gpio/gpio_errors.hpp"
 #include "gpio/gpio_line.hpp"
 
 namespace omega {
@@ -20,6 +22,13 @@ bool any_gpiochip_present();
 /// "line 17 on gpiochip0" or "line 17 ('GPIO17') on gpiochip0" once the
 /// offset of a named line is known.
 std::string describe_requested_line(const GpioLineSpec& spec, unsigned offset);
+
+/// The error for a chip libgpiod could not open, from its errno.
+GpioLineError chip_open_error(const GpioLineSpec& spec, int err);
+/// The error for a line request the kernel refused, from its errno; for EBUSY
+/// `holder` is asked which consumer holds the line ("" when it cannot say).
+GpioLineError line_request_error(const GpioLineSpec& spec, int err, std::string_view direction,
+                                 const std::function<std::string()>& holder);
 
 /// Waits for a line's event descriptor to become readable, and lets another
 /// thread cut every wait short (GpioEdgeInput::interrupt()) through an eventfd

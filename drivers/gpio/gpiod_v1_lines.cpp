@@ -38,11 +38,7 @@ gpiod::chip open_chip(const GpioLineSpec& spec) {
   try {
     return gpiod::chip(spec.chip, gpiod::chip::OPEN_LOOKUP);
   } catch (const std::system_error& e) {
-    const int err = e.code().value();
-    if (err == EACCES || err == EPERM) throw gpio_permission_error(spec, "opening the chip");
-    // libgpiod checks the device through ioctl/sysfs: a non-GPIO node gives ENOTTY or ENODEV.
-    if (err == ENOTTY || err == ENODEV) throw gpio_not_a_chip_error(spec, errno_text(err));
-    throw gpio_no_chip_error(spec, errno_text(err), any_gpiochip_present());
+    throw chip_open_error(spec, e.code().value());
   }
 }
 
@@ -69,18 +65,14 @@ void request_line(gpiod::line& line, const gpiod::line_request& request, int def
   try {
     line.request(request, default_value);
   } catch (const std::system_error& e) {
-    const int err = e.code().value();
-    if (err == EBUSY) {
-      std::string holder;
+    throw line_request_error(spec, e.code().value(), direction, [&line]() -> std::string {
       try {
         line.update();  // the info read at lookup may predate the other consumer
-        holder = line.consumer();
+        return line.consumer();
       } catch (const std::system_error&) {
+        return "";
       }
-      throw gpio_busy_error(spec, holder);
-    }
-    if (err == EACCES || err == EPERM) throw gpio_permission_error(spec, "requesting the line");
-    throw gpio_request_error(spec, direction, errno_text(err));
+    });
   }
 }
 

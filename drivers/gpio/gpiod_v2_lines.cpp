@@ -66,11 +66,7 @@ gpiod::chip open_chip(const GpioLineSpec& spec) {
   try {
     return gpiod::chip(chip_path(spec.chip));
   } catch (const std::system_error& e) {
-    const int err = e.code().value();
-    if (err == EACCES || err == EPERM) throw gpio_permission_error(spec, "opening the chip");
-    // libgpiod checks that the node is a GPIO character device: another gives ENODEV or ENOTTY.
-    if (err == ENOTTY || err == ENODEV) throw gpio_not_a_chip_error(spec, errno_text(err));
-    throw gpio_no_chip_error(spec, errno_text(err), any_gpiochip_present());
+    throw chip_open_error(spec, e.code().value());
   }
 }
 
@@ -102,17 +98,13 @@ gpiod::line_request request_line(gpiod::chip& chip, unsigned offset,
         .add_line_settings(offset, settings)
         .do_request();
   } catch (const std::system_error& e) {
-    const int err = e.code().value();
-    if (err == EBUSY) {
-      std::string holder;
+    throw line_request_error(spec, e.code().value(), direction, [&chip, offset]() -> std::string {
       try {
-        holder = chip.get_line_info(offset).consumer();
+        return chip.get_line_info(offset).consumer();
       } catch (const std::system_error&) {
+        return "";
       }
-      throw gpio_busy_error(spec, holder);
-    }
-    if (err == EACCES || err == EPERM) throw gpio_permission_error(spec, "requesting the line");
-    throw gpio_request_error(spec, direction, errno_text(err));
+    });
   }
 }
 
