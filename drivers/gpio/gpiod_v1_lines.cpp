@@ -115,7 +115,10 @@ class GpiodOutputLine final : public GpioOutputLine {
 class GpiodEdgeInput final : public GpioEdgeInput {
  public:
   GpiodEdgeInput(const GpioLineSpec& spec, GpioEdge edge, GpioBias bias)
-      : chip_(open_chip(spec)), line_(find_line(chip_, spec)) {
+      : chip_(open_chip(spec)),
+        line_(find_line(chip_, spec)),
+        description_(describe_requested_line(spec, line_.offset())),
+        waiter_(description_) {
     gpiod::line_request request;
     request.consumer = spec.consumer;
     switch (edge) {
@@ -132,8 +135,6 @@ class GpiodEdgeInput final : public GpioEdgeInput {
       case GpioBias::kPullDown: request.flags = gpiod::line_request::FLAG_BIAS_PULL_DOWN; break;
     }
     request_line(line_, request, 0, spec, "edge input");
-    description_ = describe_requested_line(spec, line_.offset());
-    waiter_ = std::make_unique<EdgeWaiter>(description_);
   }
   ~GpiodEdgeInput() override {
     try {
@@ -151,7 +152,7 @@ class GpiodEdgeInput final : public GpioEdgeInput {
     } catch (const std::system_error&) {
       return GpioWaitResult::kError;
     }
-    const GpioWaitResult ready = waiter_->wait_readable(event_fd, timeout_ns);
+    const GpioWaitResult ready = waiter_.wait_readable(event_fd, timeout_ns);
     if (ready != GpioWaitResult::kEdge) return ready;
     try {
       const gpiod::line_event event = line_.event_read();
@@ -163,7 +164,7 @@ class GpiodEdgeInput final : public GpioEdgeInput {
     }
   }
 
-  void interrupt() noexcept override { waiter_->interrupt(); }
+  void interrupt() noexcept override { waiter_.interrupt(); }
 
   [[nodiscard]] std::string describe() const override { return description_; }
 
@@ -180,7 +181,7 @@ class GpiodEdgeInput final : public GpioEdgeInput {
   gpiod::chip chip_;
   gpiod::line line_;
   std::string description_;
-  std::unique_ptr<EdgeWaiter> waiter_;
+  EdgeWaiter waiter_;
 };
 
 }  // namespace
