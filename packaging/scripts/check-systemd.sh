@@ -172,14 +172,24 @@ for _ in $(seq 100); do
   sleep 0.2
 done
 [ -n "$pid1" ] || { tail -n 30 "$console" >&2; fail "no systemd started in the container within 20 s"; }
-# Until systemd has made its private socket, systemctl cannot reach it.
+# Until systemd has made its private socket, systemctl cannot reach it; how
+# systemctl words that differs between releases ("Failed to connect to bus",
+# "Failed to connect to system scope bus via local transport"), so wait for
+# the socket itself, seen through PID 1's root, and only then ask.
 boot_deadline=$((SECONDS + 180))
-while :; do
+state=
+while [ ! -S "/proc/$pid1/root/run/systemd/private" ]; do
+  kill -0 "$nspawn_pid" 2>/dev/null || { tail -n 30 "$console" >&2; fail "systemd-nspawn exited during boot"; }
+  [ "$SECONDS" -lt "$boot_deadline" ] || { state="no /run/systemd/private yet"; break; }
+  sleep 0.5
+done
+while [ -z "$state" ]; do
   left=$((boot_deadline - SECONDS))
   state=$(timeout $((left > 0 ? left : 1)) nsenter --target "$pid1" --mount --uts --ipc --net --pid -- \
             systemctl is-system-running --wait 2>&1) || true
-  case $state in "Failed to connect to bus"* | "System has not been booted"*) ;; *) break ;; esac
+  case $state in "Failed to connect to"* | "System has not been booted"*) ;; *) break ;; esac
   [ "$SECONDS" -lt "$boot_deadline" ] || break
+  state=
   sleep 0.5
 done
 case $state in
