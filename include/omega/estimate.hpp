@@ -20,6 +20,15 @@ enum EstimateFlag : std::uint32_t {
   kEstNotConverged = 1u << 2,    ///< fused: still converging after start or reset
   kEstInvalidInput = 1u << 3,    ///< input pair flagged as faulty; estimate held, not updated
   kEstSignFromRule = 1u << 4,    ///< centripetal: sign taken from the tangential rule
+  // 1u << 5 is kEstParallelRateCrossTerms (estimators.hpp).
+  /// The magnitude is measured but the sign is not observable yet (a steady
+  /// spin, a start at the peak of a swing): omega is reported as +|omega|,
+  /// and never flagged converged. See FusedConfig::sign_from_gyro.
+  kEstSignUnknown = 1u << 6,
+  /// fused: the measurements disagreed with the estimate beyond chance over
+  /// the consistency window (a wrong branch, a knock, a calibration that no
+  /// longer fits); the estimator has restarted its acquisition.
+  kEstInconsistent = 1u << 7,
 };
 
 struct Estimate {

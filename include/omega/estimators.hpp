@@ -79,13 +79,27 @@
 //   component of the rate perpendicular to its own direction is observed only
 //   to second order, so for a rotation about a fixed axis kFixedAxis is more
 //   accurate; sigma says so either way.
-//   Start-up: from a body near rest the filter starts at omega = 0. From a
-//   body already turning, |omega_perp| is known at once but its sign (and in
-//   kGeneral its direction) is not: alpha must first change the rate. The
-//   estimator then reports the centripetal magnitude with sigma = |omega|
-//   and kEstNotConverged while it fits omega(0) from |omega0 + I(t)|^2 =
-//   m(t), I the integral of alpha, and starts the filter once the fit is
-//   decisive (a constant spin never decides: its sign is not observable).
+//   Start-up: from a body at rest (the stillness test) the filter starts at
+//   omega = 0. From a body already turning, |omega_perp| is known at once
+//   but its sign (and in kGeneral its direction) is not: alpha must first
+//   change the rate. Until then the estimate is the centripetal magnitude,
+//   +|omega|, with a sigma that covers both signs, kEstSignUnknown and
+//   kEstNotConverged. kFixedAxis runs one filter per hypothesis (+ and -,
+//   times seven magnitudes across the calibration residuals), weighs each
+//   by the likelihood of the centripetal signal it predicts, drops those
+//   10^6 times less likely than the best and merges those that meet (at a
+//   turning point + and - are one rate); one left, it is the filter. A
+//   constant spin never decides, and is never flagged converged: its sign
+//   is not observable. kGeneral fits omega(0) from |omega0 + I(t)|^2 = m(t),
+//   I the integral of alpha, and starts the filter once the fit is decisive.
+//   Consistency: while tracking, the normalised innovations of the
+//   centripetal updates over the last second are summed; beyond their
+//   chi-square 1e-9 quantile the estimate is flagged kEstInconsistent (a
+//   wrong branch, a knock, a calibration that no longer fits) and
+//   acquisition starts again. kEstNotConverged stays until one whole window
+//   has been seen consistent and sigma is below converged_sigma_radps.
+//   Noise: EstimatorInput::accel_noise_scale (measured by the pipeline)
+//   widens every noise variance of a board noisier than its datasheet.
 //
 // Cross terms: when the rate about d is not zero, the perpendicular
 // components carry w_par * (d_hat x omega_perp) (kinematics.hpp). Two
@@ -120,6 +134,11 @@ struct EstimatorInput {
   /// Rate about the baseline from an independent instrument (the gyros).
   /// Used to flag (and optionally remove) the cross terms; never reported.
   std::optional<double> omega_parallel_radps;
+  /// The accelerometers' measured noise over AccelErrorModel's figure (the
+  /// pipeline measures it); the fused estimator uses max(1, this): a board
+  /// noisier than its datasheet widens every noise variance, a quieter one
+  /// keeps the datasheet's.
+  double accel_noise_scale = 1.0;
 };
 
 /// Per-sensor accelerometer errors that remain after calibration, and the

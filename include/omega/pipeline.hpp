@@ -32,6 +32,11 @@
 // kEstSaturatedInput from that pair until the filter has settled again
 // (settle_s()), and the fused estimator coasts over that span.
 //
+// Noise: the accelerometers' white noise is measured on the unfiltered
+// readings (noise_meter.hpp), anew from each (re)start; a board noisier than
+// the configured density widens the fused estimator's noise
+// (EstimatorInput::accel_noise_scale).
+//
 // Delay: the filter delays every signal by its group delay; the estimates
 // describe the motion filter_delay_s() before t_ns.
 //
@@ -49,6 +54,7 @@
 #include "omega/estimate.hpp"
 #include "omega/estimators.hpp"
 #include "omega/kinematics.hpp"
+#include "omega/noise_meter.hpp"
 #include "omega/types.hpp"
 
 namespace omega {
@@ -113,6 +119,8 @@ class Pipeline {
   /// How long the filter remembers an input: the wait before estimating
   /// after a (re)start, and how long saturation keeps flagging estimates.
   [[nodiscard]] double settle_s() const noexcept;
+  /// The accelerometers' noise as measured on the unfiltered readings.
+  [[nodiscard]] const NoiseMeter& noise_meter() const noexcept { return noise_meter_; }
   /// The fused estimator, for diagnostics (estimated differential errors).
   [[nodiscard]] const FusedEstimator& fused_estimator() const noexcept { return fused_; }
 
@@ -134,6 +142,7 @@ class Pipeline {
   CentripetalEstimator centripetal_;
   TangentialEstimator tangential_;
   FusedEstimator fused_;
+  NoiseMeter noise_meter_;
   bool started_ = false;
   MonoNs last_tick_ns_ = 0;
   int accel_saturation_left_ = 0;  ///< pairs until the filter has forgotten a saturated input

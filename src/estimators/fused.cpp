@@ -25,6 +25,14 @@ using Row = Eigen::Matrix<double, kRow, 1>;
 constexpr std::array<double, 2> kAlphaSign = {-1.0, 1.0};
 constexpr std::array<int, 2> kAlphaChannel = {2, 1};
 
+/// What one centripetal update said about the filter: the log of the
+/// predictive density of y1 (the evidence for this filter against another),
+/// and its normalised innovation squared (its consistency).
+struct Innovation {
+  double log_likelihood = 0.0;
+  double nis = 0.0;
+};
+
 /// The EKF proper. State: R rate components, then the rows of Gt (4 each):
 /// the centripetal row, then one alpha row per rate component.
 template <int R>
@@ -134,13 +142,23 @@ class RateEkf {
   /// learn from y1 that the rate is small; there the posterior moments of
   /// (w, Gt_1 u) are computed by Gauss-Hermite quadrature and carried to the
   /// whole state through its correlations (a partitioned Gaussian update).
-  void update_centripetal(double y1, const Row& u, double r) {
+  Innovation update_centripetal(double y1, const Row& u, double r) {
     const RateCov Pww = P_.template topLeftCorner<R, R>();
     if (x_.template head<R>().squaredNorm() > 16.0 * Pww.trace()) {
-      update_linearised(y1, u, r);
-    } else {
-      update_moment_matched(y1, u, r);
+      return update_linearised(y1, u, r);
     }
+    return update_moment_matched(y1, u, r);
+  }
+
+  /// This filter and `other` as one Gaussian (moment matching), `share`
+  /// being this one's part of their combined weight.
+  void merge(const RateEkf& other, double share) {
+    const State mean = share * x_ + (1.0 - share) * other.x_;
+    const State d_self = x_ - mean;
+    const State d_other = other.x_ - mean;
+    P_ = share * (P_ + d_self * d_self.transpose()) +
+         (1.0 - share) * (other.P_ + d_other * d_other.transpose());
+    x_ = mean;
   }
 
   /// Scalar linear measurement y = h x + v, var(v) = r.
@@ -168,7 +186,7 @@ class RateEkf {
     }
   }
 
-  void update_linearised(double y1, const Row& u, double r) {
+  Innovation update_linearised(double y1, const Row& u, double r) {
     State h = State::Zero();
     h.template head<R>() = -2.0 * x_.template head<R>();
     h.template segment<kRow>(kCentripetalRow) = u;
@@ -178,12 +196,14 @@ class RateEkf {
     const State PHt = P_ * h;
     const double s = h.dot(PHt) + r + 2.0 * (Pww * Pww).trace();
     const State K = PHt / s;
-    x_ += K * (y1 - predicted);
+    const double e = y1 - predicted;
+    x_ += K * e;
     P_ -= K * PHt.transpose();
     P_ = 0.5 * (P_ + P_.transpose()).eval();
+    return {-0.5 * (e * e / s + std::log(2.0 * kPi * s)), e * e / s};
   }
 
-  void update_moment_matched(double y1, const Row& u, double r) {
+  Innovation update_moment_matched(double y1, const Row& u, double r) {
     constexpr int kZ = R + 1;  // z = (w, g), g = Gt_1 u
     using Z = Eigen::Matrix<double, kZ, 1>;
     using ZZ = Eigen::Matrix<double, kZ, kZ>;
@@ -212,13 +232,22 @@ class RateEkf {
 
     std::array<double, kNodes> log_post{};
     double best = -std::numeric_limits<double>::infinity();
+    // The predictive moments of y1 (prior weights), for the NIS.
+    double predicted_mean = 0.0;
+    double predicted_second = 0.0;
     for (std::size_t i = 0; i < static_cast<std::size_t>(kNodes); ++i) {
       const Rates dw = L * xi_[i];
       const Rates w = mz.template head<R>() + dw;
-      const double e = y1 + w.squaredNorm() - (mz(R) + regress.dot(dw));
+      const double predicted = mz(R) + regress.dot(dw) - w.squaredNorm();
+      const double e = y1 - predicted;
       log_post[i] = log_weight_[i] - e * e / (2.0 * total);
       best = std::max(best, log_post[i]);
+      const double prior_weight = std::exp(log_weight_[i]);
+      predicted_mean += prior_weight * predicted;
+      predicted_second += prior_weight * predicted * predicted;
     }
+    const double predicted_variance =
+        total + std::max(predicted_second - predicted_mean * predicted_mean, 0.0);
     double norm = 0.0;
     Z mean = Z::Zero();
     ZZ second = ZZ::Zero();
@@ -242,6 +271,8 @@ class RateEkf {
     x_ += K * (mean - mz);
     P_ -= K * (Szz - post) * K.transpose();
     P_ = 0.5 * (P_ + P_.transpose()).eval();
+    const double e = y1 - predicted_mean;
+    return {best + std::log(norm) - 0.5 * std::log(2.0 * kPi * total), e * e / predicted_variance};
   }
 
   [[nodiscard]] Rates rates() const { return x_.template head<R>(); }
@@ -340,6 +371,9 @@ class FusedCore final : public FusedEstimator::Impl {
     coast_s_ = 0.0;
     samples_to_update_ = 0;
     still_ = Stillness{};
+    branch_count_ = 0;
+    monitor_ = Monitor{};
+    acq_fresh_ = true;
   }
 
   bool tracking() const noexcept override { return phase_ == Phase::kTrack; }
@@ -358,31 +392,85 @@ class FusedCore final : public FusedEstimator::Impl {
   Estimate update(const EstimatorInput& input) noexcept override {
     const BaselineFrame& frame = context_.frame;
     const Vec3 y = normalized_difference(input.accel2_mps2 - input.accel1_mps2, frame);
-    const double omega_sq = phase_ == Phase::kTrack ? ekf_.rates().squaredNorm() : 0.0;
-    const Row u = regressor(frame.to_frame(input.accel1_mps2), y, omega_sq);
+    const Vec3 a1_frame = frame.to_frame(input.accel1_mps2);
     const double dt = has_previous_ ? input.dt_s : 0.0;
     const double omega_parallel =
         (R == 2 && config_.remove_cross_terms_with_gyro && input.omega_parallel_radps)
             ? *input.omega_parallel_radps
             : 0.0;
+    noise_scale2_ = std::max(1.0, input.accel_noise_scale * input.accel_noise_scale);
     const double y1_sigma_total =
-        std::sqrt(noise_.filtered_variance + systematic_variance(input.accel1_mps2));
+        std::sqrt(noise_variance() + systematic_variance(input.accel1_mps2));
 
-    if (phase_ == Phase::kTrack) {
-      track(input, y, u, dt, omega_parallel);
-    } else if (!input.saturated) {
-      start_up(input, y, u, dt, y1_sigma_total);
+    bool inconsistent = false;
+    if (input.saturated) {
+      if (phase_ == Phase::kTrack) coast(ekf_, dt, omega_parallel);
+      for (int b = 0; b < branch_count_; ++b) coast(branches_[b].ekf, dt, omega_parallel);
+      if (phase_ == Phase::kTrack || branch_count_ > 0) coast_s_ += dt;
+    } else {
+      coast_s_ = 0.0;
+      // Stillness is a property of the data, not of a filter: one test.
+      const Verdict verdict = observe_stillness(y, regressor(a1_frame, y, 0.0), input.accel1_mps2);
+      const bool update_due = --samples_to_update_ <= 0;
+      if (update_due) samples_to_update_ = noise_.correlation_samples;
+      if constexpr (R == 2) {
+        if (phase_ == Phase::kStart || phase_ == Phase::kAcquire) {
+          if (acq_fresh_) {
+            acq_ = Acquisition{};
+            acq_.m0 = -y(0);
+            acq_.alpha_previous = raw_alpha(y);
+            acq_fresh_ = false;
+          } else {
+            accumulate_acquisition(y, dt);
+          }
+        }
+      }
+      switch (phase_) {
+        case Phase::kStart: start_up(verdict, y, y1_sigma_total); break;
+        case Phase::kAcquire:
+          start_up(verdict, y, y1_sigma_total);
+          if (phase_ == Phase::kAcquire) try_resolve(-y(0), y1_sigma_total);
+          break;
+        case Phase::kBranches:
+          follow_branches(y, a1_frame, dt, omega_parallel, verdict, update_due);
+          break;
+        case Phase::kTrack: {
+          const Step step =
+              advance(ekf_, y, a1_frame, dt, omega_parallel, verdict == Verdict::kRest, update_due);
+          if (step.updated) inconsistent = monitor(step.innovation.nis);
+          break;
+        }
+      }
     }
     if (!input.saturated) {
       y_previous_ = y;
-      u_previous_ = u;
+      a1_previous_ = a1_frame;
       has_previous_ = true;
     }
-    return output(input, y, u, omega_parallel, y1_sigma_total);
+    Estimate est = output(input, y, a1_frame, omega_parallel, y1_sigma_total);
+    if (inconsistent) {
+      est.flags |= kEstInconsistent | kEstNotConverged;
+      restart_acquisition();
+    }
+    return est;
   }
 
  private:
-  enum class Phase : std::uint8_t { kStart, kAcquire, kTrack };
+  /// kStart: deciding between rest and motion (the stillness test).
+  /// kBranches: moving, the sign (kGeneral: the direction) of the rate not
+  ///   yet known; one filter per hypothesis, weighed by how well each
+  ///   predicts the centripetal signal.
+  /// kTrack: one filter.
+  /// kAcquire (kGeneral): moving, the direction of the rate found by a fit
+  ///   (solve_initial_rate) before one filter starts.
+  enum class Phase : std::uint8_t { kStart, kBranches, kAcquire, kTrack };
+
+  enum class Verdict : std::uint8_t {
+    kNone,    ///< inside a block
+    kMoving,  ///< a block ended that was not still
+    kStill,   ///< a still block, not yet enough of them
+    kRest,    ///< a run of still blocks that agree: at rest
+  };
 
   /// [a1 / g; y; 1], except that the centripetal entry of y is the model's
   /// -|w|^2, not the measured y1: the measured one would carry the very noise
@@ -396,6 +484,9 @@ class FusedCore final : public FusedEstimator::Impl {
     return u;
   }
 
+  /// Per-sample variance of y1 after the low-pass, with the measured noise.
+  double noise_variance() const { return noise_.filtered_variance * noise_scale2_; }
+
   double systematic_variance(const Vec3& accel1) const {
     const double a_g = accel1.norm() / kStandardGravity;
     const double per_g2 = noise_.scale_sigma_per_g * noise_.scale_sigma_per_g +
@@ -407,37 +498,31 @@ class FusedCore final : public FusedEstimator::Impl {
   /// noise and calibration residuals.
   static double rest_rate(double y1_sigma_total) { return std::sqrt(3.0 * y1_sigma_total); }
 
-  Rates raw_alpha(const Vec3& y) const {
-    Rates a;
-    for (int j = 0; j < R; ++j) a(j) = kAlphaSign[j] * y(kAlphaChannel[j]);
-    return a;
-  }
-
-  /// Before the filter runs: is the body at rest, or moving, and then with
-  /// what rate? Rest is what the stillness test says (three still blocks),
-  /// not what a small centripetal signal suggests: a slow spin looks small
-  /// too. A body seen moving goes through the acquisition fit instead.
-  void start_up(const EstimatorInput& input, const Vec3& y, const Row& u, double dt,
-                double y1_sigma_total) {
-    if (!has_previous_) {
-      acq_ = Acquisition{};
-      acq_.m0 = -y(0);
-      acq_.alpha_previous = raw_alpha(y);
-    } else {
-      accumulate_acquisition(y, dt);
-    }
-    const Verdict verdict = observe_stillness(y, u, input.accel1_mps2);
+  /// Before any filter runs: is the body at rest, or moving? Rest is what
+  /// the stillness test says (three still blocks), not what a small
+  /// centripetal signal suggests: a slow spin looks small too.
+  void start_up(Verdict verdict, const Vec3& y, double y1_sigma_total) {
     if (verdict == Verdict::kRest) {
       // At rest: the rate is zero, as a gyro is started at rest, and the
       // alpha channels read only their own errors.
       const double s0 = config_.initial_rate_sigma_radps;
       ekf_.start(Rates::Zero(), RateCov::Identity() * s0 * s0);
-      if (config_.zero_rate_at_rest) apply_rest();
-      phase_ = Phase::kTrack;
-      return;
+      if (config_.zero_rate_at_rest) apply_rest(ekf_);
+      begin_tracking();
+    } else if (verdict == Verdict::kMoving && phase_ == Phase::kStart) {
+      // kGeneral's direction is a whole circle: a fit finds it (below).
+      if constexpr (R == 1) {
+        spawn_branches(y, y1_sigma_total);
+      } else {
+        phase_ = Phase::kAcquire;
+      }
     }
-    if (phase_ == Phase::kStart && verdict == Verdict::kMoving) phase_ = Phase::kAcquire;
-    if (phase_ == Phase::kAcquire) try_resolve(-y(0), y1_sigma_total);
+  }
+
+  Rates raw_alpha(const Vec3& y) const {
+    Rates a;
+    for (int j = 0; j < R; ++j) a(j) = kAlphaSign[j] * y(kAlphaChannel[j]);
+    return a;
   }
 
   /// Acquisition: omega(t) = omega0 + I(t) - b t, I the integral of the
@@ -474,7 +559,7 @@ class FusedCore final : public FusedEstimator::Impl {
       if (decisive) {
         const Rates now = omega0 + acq_.integral - bias * acq_.elapsed_s;
         ekf_.start(now, cov + RateCov::Identity() * floor * floor);
-        phase_ = Phase::kTrack;
+        begin_tracking();
         return;
       }
     }
@@ -552,58 +637,224 @@ class FusedCore final : public FusedEstimator::Impl {
     return true;
   }
 
-  void track(const EstimatorInput& input, const Vec3& y, const Row& u, double dt,
-             double omega_parallel) {
-    const double nominal_dt = 1.0 / context_.sample_rate_hz;
-    const double jerk = config_.coast_jerk_sigma_radps3;
-    double extra = 0.0;
-    if (input.saturated) {
-      // Hold the last good alpha; its error grows like jerk * T^2 / 2.
-      const double before = 0.5 * jerk * coast_s_ * coast_s_;
-      coast_s_ += dt;
-      const double after = 0.5 * jerk * coast_s_ * coast_s_;
-      extra = after * after - before * before;
-      ekf_.predict(dt, y_previous_, u_previous_, omega_parallel, noise_.psd, extra);
-      return;
+  /// Moving, at a rate whose magnitude y1 gives, within the calibration
+  /// residuals, and whose sign (kGeneral: direction in the plane
+  /// perpendicular to d) it cannot give at all: one filter per hypothesis.
+  /// Magnitudes: kMagnitudeNodes quantiles of |omega|^2 = m +- its sigma (a
+  /// single Gaussian in |omega| would miss the small rates that a
+  /// differential bias makes look large: near zero sqrt(m) is anything but
+  /// linear). Directions: kDirections evenly round the circle (kFixedAxis:
+  /// + and -), each spread over its share of it. Only the motion tells them
+  /// apart: alpha carries each hypothesis along its own path, and the wrong
+  /// ones soon predict a centripetal signal that is not measured, each
+  /// filter's own error states having had their chance to explain it. A
+  /// constant spin never tells the signs apart, and none is chosen.
+  void spawn_branches(const Vec3& y, double y1_sigma_total) {
+    const double m = -y(0);
+    const double floor = config_.initial_rate_sigma_radps;
+    std::array<double, kMagnitudeNodes> radius{};
+    for (int k = 0; k < kMagnitudeNodes; ++k) {
+      const double z = kMagnitudeSpanSigmas * (2.0 * k / (kMagnitudeNodes - 1) - 1.0);
+      radius[static_cast<std::size_t>(k)] = std::sqrt(std::max(m + z * y1_sigma_total, 0.0));
     }
-    coast_s_ = 0.0;
-    const bool at_rest =
-        observe_stillness(y, u, input.accel1_mps2) == Verdict::kRest && config_.zero_rate_at_rest;
+    branch_count_ = 0;
+    for (int k = 0; k < kMagnitudeNodes; ++k) {
+      const auto at = [&](int i) {
+        return radius[static_cast<std::size_t>(std::clamp(i, 0, kMagnitudeNodes - 1))];
+      };
+      // Half the spacing to the neighbouring nodes, so the set covers the band.
+      const double radial_sd =
+          0.25 * (at(k + 1) - at(k - 1)) * (k == 0 || k == kMagnitudeNodes - 1 ? 2.0 : 1.0);
+      const double radial_var = radial_sd * radial_sd + floor * floor;
+      const double r = at(k);
+      const double tangential = r * kPi / kDirections;
+      for (int d = 0; d < kDirections; ++d) {
+        Rates direction;
+        RateCov cov;
+        if constexpr (R == 1) {
+          direction(0) = d == 0 ? 1.0 : -1.0;
+          cov(0, 0) = radial_var;
+        } else {
+          const double angle = 2.0 * kPi * d / kDirections;
+          direction << std::cos(angle), std::sin(angle);
+          const Rates across(-direction(1), direction(0));
+          cov = radial_var * direction * direction.transpose() +
+                (tangential * tangential + floor * floor) * across * across.transpose();
+        }
+        Branch& branch = branches_[static_cast<std::size_t>(branch_count_++)];
+        branch.ekf = ekf_;  // the configured priors and walks
+        branch.ekf.start(r * direction, cov);
+        branch.log_weight = 0.0;
+      }
+    }
+    phase_ = Phase::kBranches;
+    merge_close_branches();
+  }
+
+  void follow_branches(const Vec3& y, const Vec3& a1_frame, double dt, double omega_parallel,
+                       Verdict verdict, bool update_due) {
+    for (int b = 0; b < branch_count_; ++b) {
+      const Step step = advance(branches_[b].ekf, y, a1_frame, dt, omega_parallel,
+                                verdict == Verdict::kRest, update_due);
+      if (step.updated) branches_[b].log_weight += step.innovation.log_likelihood;
+    }
+    double best = -std::numeric_limits<double>::infinity();
+    for (int b = 0; b < branch_count_; ++b) best = std::max(best, branches_[b].log_weight);
+    // Normalised so that the best is 0; a branch whose evidence is this far
+    // below the best is dropped: it is kBranchOdds times less likely.
+    int kept = 0;
+    for (int b = 0; b < branch_count_; ++b) {
+      branches_[b].log_weight -= best;
+      if (branches_[b].log_weight > -std::log(kBranchOdds)) {
+        if (kept != b) branches_[kept] = branches_[b];
+        ++kept;
+      }
+    }
+    branch_count_ = kept;
+    merge_close_branches();
+  }
+
+  /// Branches that now describe nearly the same rate (means within
+  /// kMergeSigmas of their combined sigma) become one, a Gaussian that
+  /// covers both: at a turning point +|w| and -|w| are the same rate, and
+  /// two magnitudes that both still fit are one uncertain magnitude. Rates
+  /// of opposite sign are apart by 2 |w|, so they merge only near zero.
+  /// When one branch is left, it is the filter.
+  void merge_close_branches() {
+    for (int i = 0; i < branch_count_; ++i) {
+      for (int j = branch_count_ - 1; j > i; --j) {
+        Ekf& a = branches_[i].ekf;
+        const Ekf& b = branches_[j].ekf;
+        const double gap = (a.rates() - b.rates()).squaredNorm();
+        if (gap > kMergeSigmas * kMergeSigmas * (a.rate_cov().trace() + b.rate_cov().trace())) {
+          continue;
+        }
+        const double wa = std::exp(branches_[i].log_weight);
+        const double wb = std::exp(branches_[j].log_weight);
+        a.merge(b, wa / (wa + wb));
+        branches_[i].log_weight = std::log(wa + wb);
+        for (int k = j; k + 1 < branch_count_; ++k) branches_[k] = branches_[k + 1];
+        --branch_count_;
+      }
+    }
+    if (branch_count_ == 1) {
+      ekf_ = branches_[0].ekf;
+      branch_count_ = 0;
+      begin_tracking();
+    }
+  }
+
+  void begin_tracking() {
+    phase_ = Phase::kTrack;
+    monitor_ = Monitor{};
+  }
+
+  /// After the monitor found the filter inconsistent with the data: start
+  /// again from the stillness test, as after a reset, but with the signal's
+  /// history (previous sample, dt) kept.
+  void restart_acquisition() {
+    phase_ = Phase::kStart;
+    still_ = Stillness{};
+    branch_count_ = 0;
+    monitor_ = Monitor{};
+    acq_fresh_ = true;
+  }
+
+  struct Step {
+    bool updated = false;  ///< a centripetal update was made
+    Innovation innovation;
+  };
+
+  /// One sample for one filter: the strapdown prediction over dt with the
+  /// mid-point alpha, the zero-rate update at rest, and (every
+  /// correlation_samples) the centripetal update. The low-passed noise is
+  /// correlated over correlation_samples: updating once per that span, with
+  /// the filtered variance, uses each independent piece of noise once
+  /// (updating every sample with R = S / dt would be right for a linear
+  /// filter, but not for the quadratic update near zero, which correlated
+  /// excursions would push towards a spurious rate).
+  Step advance(Ekf& ekf, const Vec3& y, const Vec3& a1_frame, double dt, double omega_parallel,
+               bool at_rest, bool update_due) const {
+    const double omega_sq = ekf.rates().squaredNorm();
+    const Row u = regressor(a1_frame, y, omega_sq);
+    const double nominal_dt = 1.0 / context_.sample_rate_hz;
+    double extra = 0.0;
     if (dt > 1.5 * nominal_dt) {
       const double gap = dt - nominal_dt;  // alpha interpolated across missed ticks
-      const double err = 0.5 * jerk * gap * gap;
+      const double err = 0.5 * config_.coast_jerk_sigma_radps3 * gap * gap;
       extra = err * err;
     }
     if (dt > 0.0) {
       const Vec3 y_mid = 0.5 * (y + y_previous_);
-      const Row u_mid = 0.5 * (u + u_previous_);
-      ekf_.predict(dt, y_mid, u_mid, omega_parallel, noise_.psd + config_.rate_model_noise, extra);
+      const Row u_mid = regressor(0.5 * (a1_frame + a1_previous_), y_mid, omega_sq);
+      ekf.predict(dt, y_mid, u_mid, omega_parallel,
+                  noise_.psd * noise_scale2_ + config_.rate_model_noise, extra);
     }
-    if (at_rest) apply_rest();
-    // The low-passed noise is correlated over correlation_samples: updating
-    // once per that span, with the filtered variance, uses each independent
-    // piece of noise once (updating every sample with R = S / dt would be
-    // right for a linear filter, but not for the quadratic update near zero,
-    // which correlated excursions would push towards a spurious rate).
-    if (--samples_to_update_ <= 0) {
-      samples_to_update_ = noise_.correlation_samples;
+    if (at_rest && config_.zero_rate_at_rest) apply_rest(ekf);
+    Step step;
+    if (update_due) {
       const double lowpass_excess =
-          context_.filter_time_variance_s2 * ekf_.alpha(y, u, omega_parallel).squaredNorm();
-      ekf_.update_centripetal(y(0) + lowpass_excess, u, noise_.filtered_variance);
+          context_.filter_time_variance_s2 * ekf.alpha(y, u, omega_parallel).squaredNorm();
+      step.innovation = ekf.update_centripetal(y(0) + lowpass_excess, u, noise_variance());
+      step.updated = true;
     }
+    return step;
   }
 
-  void apply_rest() {
+  /// While alpha is not measured (saturated input) the last good one is
+  /// held; its error grows like jerk * T^2 / 2.
+  void coast(Ekf& ekf, double dt, double omega_parallel) const {
+    const double jerk = config_.coast_jerk_sigma_radps3;
+    const double before = 0.5 * jerk * coast_s_ * coast_s_;
+    const double after = 0.5 * jerk * (coast_s_ + dt) * (coast_s_ + dt);
+    const Row u = regressor(a1_previous_, y_previous_, ekf.rates().squaredNorm());
+    ekf.predict(dt, y_previous_, u, omega_parallel, noise_.psd * noise_scale2_,
+                after * after - before * before);
+  }
+
+  void apply_rest(Ekf& ekf) const {
     const double r_rate = config_.rest_rate_sigma_radps * config_.rest_rate_sigma_radps;
-    ekf_.update_at_rest(still_.reference_y, still_.reference_u, r_rate, noise_.filtered_variance);
+    ekf.update_at_rest(still_.reference_y, still_.reference_u, r_rate, noise_variance());
   }
 
-  enum class Verdict : std::uint8_t {
-    kNone,    ///< inside a block
-    kMoving,  ///< a block ended that was not still
-    kStill,   ///< a still block, not yet enough of them
-    kRest,    ///< a run of still blocks that agree: at rest
-  };
+  /// The consistency monitor: the normalised innovations of the
+  /// centripetal updates, summed over the last window_updates() updates,
+  /// follow a chi-square law with that many degrees of freedom while the
+  /// filter's model holds (they are spaced correlation_samples apart, so
+  /// nearly independent). A sum beyond its kInconsistentOdds quantile says
+  /// the filter and the measurements disagree beyond chance: a wrong branch,
+  /// a knock, a calibration that no longer fits. Returns true then. Until a
+  /// whole window has been seen consistent the estimate is not converged.
+  bool monitor(double nis) {
+    Monitor& m = monitor_;
+    const int window = window_updates();
+    // A single update can be far off (a knock); it counts at most this much,
+    // so one outlier cannot fire the monitor alone.
+    const double clipped = std::min(nis, kNisClip);
+    m.sum += clipped - m.ring[static_cast<std::size_t>(m.next)];
+    m.ring[static_cast<std::size_t>(m.next)] = clipped;
+    m.next = (m.next + 1) % window;
+    m.seen = std::min(m.seen + 1, window);
+    if (m.seen < window) return false;
+    if (m.sum > inconsistent_sum(window)) return true;
+    m.proven = true;
+    return false;
+  }
+
+  int window_updates() const {
+    const double updates_per_s = context_.sample_rate_hz / noise_.correlation_samples;
+    return std::clamp(static_cast<int>(std::lround(kConsistencyWindowS * updates_per_s)), 8,
+                      kMaxWindow);
+  }
+
+  /// The chi-square quantile for `dof` degrees of freedom at upper tail
+  /// 1 / kInconsistentOdds (Wilson-Hilferty; within a few % here).
+  static double inconsistent_sum(int dof) {
+    const double k = dof;
+    const double c = 2.0 / (9.0 * k);
+    const double q = 1.0 - c + kInconsistentZ * std::sqrt(c);
+    return k * q * q * q;
+  }
 
   /// Block-wise stillness test. A block (still_block_s) is still when
   ///  - every channel of y and of a1 stays within a band of kStillRange
@@ -635,13 +886,12 @@ class FusedCore final : public FusedEstimator::Impl {
     const Vec3 y_mean = st.y_sum / st.count;
     const Row u_mean = st.u_sum / st.count;
     st.count = 0;
-    const double sy = std::sqrt(noise_.filtered_variance);
-    const double sa = noise_.accel_filtered_sigma;
-    const double sy_mean = std::sqrt(noise_.psd / block_s);
-    const double sa_mean = std::sqrt(noise_.accel_psd / block_s);
+    const double sy = std::sqrt(noise_variance());
+    const double sa = noise_.accel_filtered_sigma * std::sqrt(noise_scale2_);
+    const double sy_mean = std::sqrt(noise_.psd * noise_scale2_ / block_s);
+    const double sa_mean = std::sqrt(noise_.accel_psd * noise_scale2_ / block_s);
     const double s_alpha = std::sqrt(systematic_variance(accel1) + sy_mean * sy_mean);
-    const double rest =
-        rest_rate(std::sqrt(noise_.filtered_variance + systematic_variance(accel1)));
+    const double rest = rest_rate(std::sqrt(noise_variance() + systematic_variance(accel1)));
     const bool block_still = (st.y_max - st.y_min).maxCoeff() < kStillRange * sy &&
                              (st.a_max - st.a_min).maxCoeff() < kStillRange * sa &&
                              std::abs(y_mean(1)) < kStillShift * s_alpha &&
@@ -675,26 +925,55 @@ class FusedCore final : public FusedEstimator::Impl {
                     static_cast<int>(std::lround(config_.still_block_s * context_.sample_rate_hz)));
   }
 
-  Estimate output(const EstimatorInput& input, const Vec3& y, const Row& u, double omega_parallel,
-                  double y1_sigma_total) const {
+  Estimate output(const EstimatorInput& input, const Vec3& y, const Vec3& a1_frame,
+                  double omega_parallel, double y1_sigma_total) const {
     const BaselineFrame& frame = context_.frame;
     Estimate est;
     if (input.saturated) est.flags |= kEstSaturatedInput;
     if (phase_ != Phase::kTrack) {
-      const double magnitude = std::sqrt(std::max(-y(0), 0.0));
+      // No filter yet, or several: the magnitude is known, its sign (and in
+      // kGeneral its direction) is not. Reported as +|omega| about e2, with
+      // a sigma that covers every hypothesis still standing.
+      // |omega - (-|omega|)| = 2 |omega|: the sign's share of sigma is the
+      // magnitude itself, the magnitude's own uncertainty comes on top.
+      double magnitude = std::sqrt(std::max(-y(0), 0.0));
+      double sigma = magnitude + rest_rate(y1_sigma_total);
+      if (branch_count_ > 0) {
+        // The magnitude stays the measured one: each hypothesis integrates
+        // alpha, and in a steady spin with calibration residuals that drifts
+        // more than its own sigma says. The spread of the hypotheses comes on
+        // top, should they disagree by more.
+        double total = 0.0;
+        Rates mean = Rates::Zero();
+        for (int b = 0; b < branch_count_; ++b) {
+          const double w = std::exp(branches_[b].log_weight);
+          total += w;
+          mean += w * branches_[b].ekf.rates();
+        }
+        mean /= total;
+        double spread = 0.0;
+        for (int b = 0; b < branch_count_; ++b) {
+          const Ekf& ekf = branches_[b].ekf;
+          spread += std::exp(branches_[b].log_weight) / total *
+                    (ekf.rate_cov().trace() + (ekf.rates() - mean).squaredNorm());
+        }
+        sigma = std::max(sigma, std::sqrt(spread));
+      }
       est.omega = magnitude;
       est.omega_perp = magnitude * frame.e2;
-      // Sign (and in kGeneral direction) unknown: sigma covers both signs.
-      est.sigma = std::max(magnitude, rest_rate(y1_sigma_total));
+      est.sigma = sigma;
       const Vec3 alpha_frame(0.0, -y(2), y(1));
       est.alpha_perp = frame.to_body(alpha_frame);
       est.alpha = alpha_frame(1);
       est.flags |= kEstNotConverged;
+      if (magnitude > rest_rate(y1_sigma_total) || branch_count_ > 0) est.flags |= kEstSignUnknown;
     } else {
       const Rates w = ekf_.rates();
       const RateCov P = ekf_.rate_cov();
-      const Rates a = input.saturated ? ekf_.alpha(y_previous_, u_previous_, omega_parallel)
-                                      : ekf_.alpha(y, u, omega_parallel);
+      const Vec3& y_used = input.saturated ? y_previous_ : y;
+      const Vec3& a1_used = input.saturated ? a1_previous_ : a1_frame;
+      const Rates a =
+          ekf_.alpha(y_used, regressor(a1_used, y_used, w.squaredNorm()), omega_parallel);
       Vec3 w_frame = Vec3::Zero();
       Vec3 a_frame = Vec3::Zero();
       w_frame.template segment<R>(1) = w;
@@ -715,7 +994,10 @@ class FusedCore final : public FusedEstimator::Impl {
             w.norm() > 0.0 ? Eigen::Vector2d(w / w.norm()) : Eigen::Vector2d::UnitX();
         est.sigma = std::sqrt(n.dot(P * n) + sys * sys);
       }
-      if (est.sigma > config_.converged_sigma_radps) est.flags |= kEstNotConverged;
+      // Converged: a small sigma, and a whole consistency window behind it.
+      if (est.sigma > config_.converged_sigma_radps || !monitor_.proven) {
+        est.flags |= kEstNotConverged;
+      }
     }
     if (input.omega_parallel_radps &&
         std::abs(*input.omega_parallel_radps) * est.omega_perp.norm() >
@@ -742,6 +1024,35 @@ class FusedCore final : public FusedEstimator::Impl {
   static constexpr double kUnestimatedAlphaScaleShare = 0.8;
   static constexpr double kStillShift = 3.0;
 
+  /// Hypotheses about a rate met in motion: its sign (kGeneral: its
+  /// direction, eight round the circle) times its magnitude (the spread of
+  /// y1 over +-kMagnitudeSpanSigmas).
+  static constexpr int kDirections = R == 1 ? 2 : 8;
+  static constexpr int kMagnitudeNodes = R == 1 ? 7 : 3;
+  static constexpr double kMagnitudeSpanSigmas = 3.0;
+  static constexpr int kBranchCount = kDirections * kMagnitudeNodes;
+  static constexpr double kMergeSigmas = 1.0;
+  /// A hypothesis this many times less likely than the best is dropped.
+  static constexpr double kBranchOdds = 1e6;
+  /// The consistency monitor's window, and its false-alarm odds per update:
+  /// at ~25 updates/s, 1e-9 is once in about a year and a half of running.
+  static constexpr double kConsistencyWindowS = 1.0;
+  static constexpr int kMaxWindow = 256;
+  static constexpr double kInconsistentZ = 6.0;  ///< the normal quantile of 1e-9
+  static constexpr double kNisClip = 25.0;
+
+  struct Branch {
+    Ekf ekf;
+    double log_weight = 0.0;  ///< log evidence, the best branch at 0
+  };
+  struct Monitor {
+    std::array<double, kMaxWindow> ring{};
+    double sum = 0.0;
+    int next = 0;
+    int seen = 0;
+    bool proven = false;  ///< a whole window has been seen consistent
+  };
+
   static constexpr int kFit = 2 + 2 * R;  ///< k', omega0, omega0 . b, b
   using Fit = Eigen::Matrix<double, kFit, 1>;
   using FitCov = Eigen::Matrix<double, kFit, kFit>;
@@ -761,10 +1072,15 @@ class FusedCore final : public FusedEstimator::Impl {
   FusedConfig config_;
   DifferentialNoise noise_;
   Ekf ekf_;
-  Phase phase_ = Phase::kStart;
   Acquisition acq_;
+  bool acq_fresh_ = true;
+  Phase phase_ = Phase::kStart;
+  std::array<Branch, kBranchCount> branches_{};
+  int branch_count_ = 0;
+  Monitor monitor_;
+  double noise_scale2_ = 1.0;  ///< measured / modelled noise variance, >= 1
   Vec3 y_previous_ = Vec3::Zero();
-  Row u_previous_ = Row::Zero();
+  Vec3 a1_previous_ = Vec3::Zero();
   bool has_previous_ = false;
   double coast_s_ = 0.0;
   int samples_to_update_ = 0;

@@ -103,6 +103,16 @@ EstimatorContext make_context(const PipelineConfig& c, const BesselCoefficients&
   return context;
 }
 
+/// The per-sample accelerometer sigma the estimators assume: the density
+/// over its bandwidth, as differential_noise() takes it (at least half the
+/// sample rate). A density of zero (a noiseless model) measures against a
+/// floor instead, so that any real noise widens it.
+double model_accel_sigma(const EstimatorContext& context) {
+  const AccelErrorModel& e = context.errors;
+  const double bandwidth = std::max(e.noise_bandwidth_hz, 0.5 * context.sample_rate_hz);
+  return std::max(e.noise_density_mps2_rthz * std::sqrt(bandwidth), 1e-6);
+}
+
 }  // namespace
 
 std::string validate_calibration(const CalibrationSet& calibration) {
@@ -126,7 +136,8 @@ Pipeline::Pipeline(const PipelineConfig& config)
       gyro_filters_{BesselFilter3(coefficients_), BesselFilter3(coefficients_)},
       centripetal_(context_, config.estimators.centripetal),
       tangential_(context_),
-      fused_(context_, config.estimators.fused) {
+      fused_(context_, config.estimators.fused),
+      noise_meter_(model_accel_sigma(context_), config.sample_rate_hz) {
   settle_pairs_ = impulse_facts(coefficients_).settle_samples;
   reset();
 }
@@ -141,6 +152,7 @@ void Pipeline::reset() noexcept {
   accel_saturation_left_ = 0;
   gyro_saturation_left_ = 0;
   last_output_.reset();
+  noise_meter_.reset();
   centripetal_.reset();
   tangential_.reset();
   fused_.reset();
@@ -233,6 +245,9 @@ PipelineOutput Pipeline::process(const SamplePair& pair) noexcept {
     started_ = true;
     flags |= kPipelineRestarted;
     dt = 0.0;
+    // Measured anew, like everything else after a restart, so that a replay
+    // started at any restart reproduces the live run bit for bit.
+    noise_meter_.reset();
   } else {
     const long missed = std::lround(dt * config_.sample_rate_hz) - 1;
     if (missed > 0) {
@@ -254,6 +269,10 @@ PipelineOutput Pipeline::process(const SamplePair& pair) noexcept {
 
   if (pair.imu[0].accel_saturated || pair.imu[1].accel_saturated) {
     accel_saturation_left_ = settle_pairs_ + 1;
+    noise_meter_.break_sequence();
+  } else {
+    if ((flags & kPipelineGap) != 0) noise_meter_.break_sequence();
+    noise_meter_.add({pair.imu[0].accel_mps2, pair.imu[1].accel_mps2});
   }
   if (pair.imu[0].gyro_saturated || pair.imu[1].gyro_saturated) {
     gyro_saturation_left_ = settle_pairs_ + 1;
@@ -294,6 +313,7 @@ PipelineOutput Pipeline::process(const SamplePair& pair) noexcept {
   input.accel1_mps2 = out.accel_mps2[0];
   input.accel2_mps2 = out.accel_mps2[1];
   input.saturated = accel_saturated;
+  input.accel_noise_scale = noise_meter_.scale();
   if (!gyro_saturated) {
     input.omega_parallel_radps =
         0.5 * (out.gyro_radps[0] + out.gyro_radps[1]).dot(context_.frame.d_hat);

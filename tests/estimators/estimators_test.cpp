@@ -161,27 +161,35 @@ TEST(Fused, ConvergesToTheTruthOnANoiseFreeSwing) {
   double worst = 0.0;
   double late_sq = 0.0;
   long late = 0;
+  double tracking_from = -1.0;
   run(motion, rig, 1000.0, 0.0, 10.0, [&](const Sample& s) {
     const Estimate e = est.update(s.input);
     const double truth = true_signed_rate(s.truth, ctx.frame);
     if (!est.tracking()) {
       // Released at t = 0, the body is moving from the first sample: the
-      // fit finds its rate, and until then the estimate claims no sign.
-      EXPECT_LT(s.t, 0.6);
+      // hypotheses about its sign are told apart, and until then the
+      // estimate claims no sign.
+      EXPECT_LT(s.t, 1.5);
       EXPECT_TRUE(e.flags & kEstNotConverged);
       EXPECT_GE(e.sigma, std::abs(e.omega));
       return;
     }
+    if (tracking_from < 0.0) tracking_from = s.t;
     worst = std::max(worst, std::abs(e.omega - truth));
     if (s.t > 5.0) {
       late_sq += (e.omega - truth) * (e.omega - truth);
       ++late;
     }
-    // alpha is the measured one less the estimated errors: within their prior.
-    EXPECT_NEAR(e.alpha, s.truth.state.alpha.y(), 5e-3 * std::abs(s.truth.state.alpha.y()) + 3e-3);
+    // alpha is the measured one less the estimated errors: well within their
+    // prior (0.08 rad/s^2 for the bias alone), the hypotheses having merged.
+    EXPECT_NEAR(e.alpha, s.truth.state.alpha.y(), 5e-3 * std::abs(s.truth.state.alpha.y()) + 5e-3);
     EXPECT_NEAR(e.omega_perp.x(), 0.0, 1e-12);
     EXPECT_NEAR(e.omega_perp.z(), 0.0, 1e-12);
-    EXPECT_FALSE(e.flags & kEstNotConverged) << s.t;
+    // Converged once a consistency window (1 s) has been seen.
+    if (s.t > tracking_from + 1.05) {
+      EXPECT_FALSE(e.flags & kEstNotConverged) << s.t;
+    }
+    EXPECT_FALSE(e.flags & kEstSignUnknown) << s.t;
   });
   // The first swing carries what the error model has not learned yet; then
   // it converges.
@@ -250,7 +258,7 @@ TEST(Fused, GeneralModelFollowsATumbleStartedInMotion) {
     run(motion, rig, 500.0, 0.0, 40.0, [&](const Sample& s) {
       const Estimate e = est.update(s.input);
       tracked = tracked || est.tracking();
-      if (!est.tracking()) {
+      if (!est.tracking() && !(e.flags & kEstInconsistent)) {
         // Sign and direction still unknown: the estimate claims nothing.
         EXPECT_TRUE(e.flags & kEstNotConverged);
         EXPECT_GE(e.sigma, std::abs(e.omega));

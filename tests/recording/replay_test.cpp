@@ -191,7 +191,8 @@ TEST(Replay, SimulatedSummaryMatchesThePipelineAgainstTheFilteredTruth) {
   EXPECT_EQ(s.turning_points, 8u);
   EXPECT_EQ(s.peaks, 7u);
   EXPECT_GT(s.estimators[0].skipped, 0) << "the settling and converging start is left out";
-  EXPECT_LT(s.estimators[0].skipped, 1000);
+  // Settling (~0.1 s), the stillness test (0.3 s), a consistency window (1 s).
+  EXPECT_LT(s.estimators[0].skipped, 2000);
   EXPECT_GT(s.estimators[0].min_n, 0);
   EXPECT_GT(s.estimators[0].max_n, 0);
   EXPECT_LT(s.estimators[0].min_rms() * kRadToDeg, 2.0);

@@ -67,19 +67,51 @@ TEST(Smoother, BeatsTheCausalEstimateOnSimulatedSwings) {
   EXPECT_LT(smooth.run_rms(), 0.6 * causal.run_rms());
 }
 
-TEST(Smoother, KeepsTheCausalEstimateWhereTheBackwardPassDisagrees) {
-  // Seed 1 at 1 kHz ends mid-swing in a way the fused estimator, started
-  // there, locks onto a wrong rate: every combination fails the 4 sigma gate.
+TEST(Smoother, ItsBackwardPassStartedMidSwingFindsTheRightBranch) {
+  // Seed 1 at 1 kHz ends mid-swing where the backward pass once locked onto
+  // a wrong rate for the whole run, so the smoother kept the causal
+  // estimate throughout. Started there now, it waits for the motion to tell
+  // the sign, and the two passes agree.
   std::vector<double> smoothed;
   std::vector<double> causal;
   const ReplayResult r = smoothed_run(swing(1, 1000.0), &smoothed, &causal);
   ASSERT_TRUE(r.summary && r.summary->smoothed);
-  EXPECT_EQ(r.summary->smoothed->run_rms(), r.summary->estimators[0].run_rms());
-  std::size_t equal = 0;
+  EXPECT_LT(r.summary->smoothed->run_rms(), 0.75 * r.summary->estimators[0].run_rms());
+  EXPECT_EQ(r.summary->smoothed->sign_errors, 0);
+  std::size_t changed = 0;
   for (std::size_t k = 0; k < smoothed.size(); ++k) {
-    if (std::isfinite(smoothed[k]) && smoothed[k] == causal[k]) ++equal;
+    if (std::isfinite(smoothed[k]) && smoothed[k] != causal[k]) ++changed;
   }
-  EXPECT_GT(equal, smoothed.size() * 9 / 10);
+  EXPECT_GT(changed, smoothed.size() * 6 / 10);
+}
+
+TEST(Smoother, KeepsTheCausalEstimateWhereTheBackwardPassDisagrees) {
+  // A causal estimate 0.5 rad/s off with a small sigma (as a forward pass on
+  // a wrong branch would be): every combination fails the 4 sigma gate, and
+  // the smoother keeps what it was given rather than average the two.
+  SimulateOptions options = swing(2, 200.0);
+  options.seconds = 6.0;
+  const sim::PairGenerator generator = make_simulation(options);
+  const PipelineConfig config = pipeline_config(simulation_header(options, generator));
+  Pipeline pipeline(config);
+  std::vector<SamplePair> pairs;
+  std::vector<double> omega;
+  std::vector<double> sigma;
+  for (std::uint64_t k = 0; k < simulation_pairs(options); ++k) {
+    pairs.push_back(generator.at(k).pair);
+    const PipelineOutput out = pipeline.process(pairs.back());
+    const bool trusted = (out.fused.flags & kEstNotConverged) == 0;
+    omega.push_back(trusted ? out.fused.omega + 0.5 : std::nan(""));
+    sigma.push_back(out.fused.sigma);
+  }
+  const SmoothedSeries s = smooth_two_filter(pairs, config, omega, sigma);
+  EXPECT_EQ(s.combined, 0u);
+  EXPECT_GT(s.inconsistent, pairs.size() * 5 / 10);
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    if (std::isfinite(omega[k])) {
+      EXPECT_EQ(s.omega[k], omega[k]) << k;
+    }
+  }
 }
 
 TEST(Smoother, CombinesByInverseVarianceWhereBothPassesAgree) {
@@ -102,7 +134,9 @@ TEST(Smoother, CombinesByInverseVarianceWhereBothPassesAgree) {
     sigma.push_back(out.fused.sigma);
   }
   const SmoothedSeries s = smooth_two_filter(pairs, config, omega, sigma);
-  EXPECT_GT(s.combined, pairs.size() * 8 / 10);
+  // Each pass needs ~1.5 s to settle, test stillness or tell the sign, and
+  // see a consistency window: the first and last of the 7 s have one pass.
+  EXPECT_GT(s.combined, pairs.size() * 5 / 10);
   EXPECT_EQ(s.inconsistent, 0u);
   std::size_t checked = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {

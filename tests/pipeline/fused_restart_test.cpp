@@ -1,0 +1,268 @@
+// The fused estimator started on a body that is already moving, through the
+// whole pipeline: it is never flagged converged while confidently wrong,
+// says when it cannot know the sign, and its consistency monitor restarts it
+// when the measurements stop fitting, without firing on ordinary runs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+
+#include "omega/bessel.hpp"
+#include "omega/noise_meter.hpp"
+#include "omega/pipeline.hpp"
+#include "omega/sim/motion.hpp"
+#include "sim_runs.hpp"
+
+namespace omega {
+namespace {
+
+/// What a run started mid-motion showed, over the samples flagged converged.
+struct RestartRun {
+  long converged = 0;
+  long confidently_wrong = 0;  ///< |error| > 5 sigma and > 2 deg/s
+  long converged_with_unknown_sign = 0;
+  long sign_unknown = 0;
+  long inconsistent = 0;
+  double first_converged_s = -1.0;
+  double sum_sq = 0.0;  ///< squared error of the converged samples
+};
+
+constexpr double kTwoDegPerS = 2.0 * kDegToRad;
+
+/// Runs the pipeline on `motion` from pair `start` for `count` pairs against
+/// the true rate about Y through the pipeline's own filter, which runs from
+/// pair 0 (so it has no start transient of its own).
+RestartRun run_from(const std::shared_ptr<const sim::MotionProfile>& motion,
+                    const sim::ErrorSigmas& sigmas, double rate_hz, std::uint64_t start,
+                    std::uint64_t count, std::uint64_t seed) {
+  sim::PairGeneratorConfig gen_config;
+  gen_config.sample_rate_hz = rate_hz;
+  gen_config.noise_seed = seed;
+  const sim::PairGenerator gen(motion, sim::article_rig(0.533), sim::draw_rig_errors(sigmas, seed),
+                               gen_config);
+  Pipeline p(testing::config_for(gen));
+  BesselFilter reference(
+      design_bessel_lowpass(p.config().filter_order, p.config().filter_cutoff_hz, rate_hz));
+  reference.reset_steady(motion->state(gen.time_of(0)).omega.y());
+  RestartRun run;
+  for (std::uint64_t k = 0; k < start + count; ++k) {
+    const double r = reference.filter(motion->state(gen.time_of(k)).omega.y());
+    if (k < start) continue;
+    const Estimate e = p.process(gen.at(k).pair).fused;
+    if ((e.flags & kEstSignUnknown) != 0) ++run.sign_unknown;
+    if ((e.flags & kEstInconsistent) != 0) ++run.inconsistent;
+    if ((e.flags & kEstNotConverged) != 0) continue;
+    if ((e.flags & kEstSignUnknown) != 0) ++run.converged_with_unknown_sign;
+    if (run.first_converged_s < 0.0) {
+      run.first_converged_s = static_cast<double>(k - start) / rate_hz;
+    }
+    ++run.converged;
+    const double error = std::abs(e.omega - r);
+    run.sum_sq += error * error;
+    if (error > 5.0 * e.sigma && error > kTwoDegPerS) ++run.confidently_wrong;
+  }
+  return run;
+}
+
+std::shared_ptr<const sim::MotionProfile> swing(double release_deg) {
+  return std::make_shared<sim::PendulumMotion>(sim::article_pendulum(release_deg));
+}
+
+// Started at twelve phases of a swing (through zero, at the peak rate, at a
+// turning point and between), at the shipped pair rate: every run converges,
+// within four seconds, and no converged sample is confidently wrong.
+TEST(FusedRestart, StartedMidSwingIsNeverConfidentlyWrong) {
+  constexpr double kRate = 400.0;
+  constexpr double kPeriod = 2.5526;  // the article pendulum's small-angle period
+  const auto motion = swing(30.0);
+  long started_moving = 0;
+  for (int phase = 0; phase < 12; ++phase) {
+    const double t0 = 2.0 + kPeriod * phase / 12.0;
+    const RestartRun run = run_from(motion, sim::ErrorSigmas::residual_after_calibration(), kRate,
+                                    static_cast<std::uint64_t>(t0 * kRate),
+                                    static_cast<std::uint64_t>(6.0 * kRate), 11 + phase);
+    SCOPED_TRACE(::testing::Message() << "start at t = " << t0 << " s");
+    EXPECT_EQ(run.confidently_wrong, 0);
+    EXPECT_EQ(run.converged_with_unknown_sign, 0);
+    EXPECT_EQ(run.inconsistent, 0);
+    ASSERT_GT(run.converged, 0);
+    EXPECT_LT(run.first_converged_s, 4.0);
+    // Once converged it is as good as a run started at rest (about 1 deg/s).
+    EXPECT_LT(std::sqrt(run.sum_sq / run.converged) * kRadToDeg, 1.5);
+    if (run.sign_unknown > 0) ++started_moving;
+  }
+  // Most starts meet the arm at speed, and say first that the sign is unknown.
+  EXPECT_GE(started_moving, 8);
+}
+
+// A steady spin about a fixed axis: |omega| is measured, its sign never is.
+// The estimate says so for the whole run and never claims convergence.
+TEST(FusedRestart, ASteadySpinKeepsItsSignUnknown) {
+  for (const double spin_dps : {60.0, -60.0}) {
+    sim::ConstantSpinParams params;
+    params.axis = Vec3::UnitY();
+    params.rate_radps = spin_dps * kDegToRad;
+    const auto spin = std::make_shared<sim::ConstantSpin>(params);
+    sim::PairGeneratorConfig gen_config;
+    gen_config.sample_rate_hz = 400.0;
+    const sim::PairGenerator gen(
+        spin, sim::article_rig(0.533),
+        sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), 5), gen_config);
+    Pipeline p(testing::config_for(gen));
+    long estimated = 0;
+    long converged = 0;
+    long unknown = 0;
+    double magnitude_sum = 0.0;
+    long covering = 0;
+    for (std::uint64_t k = 400; k < 400 + 8 * 400; ++k) {
+      const Estimate e = p.process(gen.at(k).pair).fused;
+      if (!std::isfinite(e.omega)) continue;
+      ++estimated;
+      if ((e.flags & kEstNotConverged) == 0) ++converged;
+      if ((e.flags & kEstSignUnknown) == 0) continue;
+      ++unknown;
+      magnitude_sum += e.omega;
+      // Both signs within 2 sigma of what is reported.
+      if (std::abs(e.omega - params.rate_radps) <= 2.0 * e.sigma) ++covering;
+    }
+    SCOPED_TRACE(::testing::Message() << "spin " << spin_dps << " deg/s");
+    ASSERT_GT(estimated, 2800);
+    EXPECT_EQ(converged, 0);
+    EXPECT_GT(unknown, estimated * 95 / 100);
+    EXPECT_NEAR(magnitude_sum / unknown, std::abs(params.rate_radps),
+                0.1 * std::abs(params.rate_radps));
+    EXPECT_GT(covering, unknown * 95 / 100);
+  }
+}
+
+// A board twice as noisy as its datasheet, started mid-swing and at rest:
+// the pipeline measures the noise, and the estimate stays honest.
+TEST(FusedRestart, ANoisierBoardThanItsDatasheetIsMeasuredAndNotTrustedBlindly) {
+  sim::ErrorSigmas noisy = sim::ErrorSigmas::residual_after_calibration();
+  noisy.accel_noise_density *= 2.0;
+  constexpr double kRate = 400.0;
+  const auto motion = swing(30.0);
+  long converged = 0;
+  long wrong = 0;
+  for (int phase = 0; phase < 6; ++phase) {
+    const double t0 = 2.0 + 2.5526 * phase / 6.0;
+    const RestartRun run = run_from(motion, noisy, kRate, static_cast<std::uint64_t>(t0 * kRate),
+                                    static_cast<std::uint64_t>(6.0 * kRate), 31 + phase);
+    converged += run.converged;
+    wrong += run.confidently_wrong;
+  }
+  EXPECT_GT(converged, 6 * 3 * 400);
+  EXPECT_EQ(wrong, 0);
+
+  // Released from rest (held 1 s first), the case that was once flagged
+  // converged 200 deg/s off.
+  testing::SwingSpec spec;
+  spec.rate_hz = kRate;
+  spec.seed = 3;
+  const sim::PairGenerator gen = [&] {
+    sim::PairGeneratorConfig c;
+    c.sample_rate_hz = kRate;
+    c.noise_seed = spec.seed;
+    return sim::PairGenerator(testing::make_swing_motion(spec), sim::article_rig(0.533),
+                              sim::draw_rig_errors(noisy, spec.seed), c);
+  }();
+  Pipeline p(testing::config_for(gen));
+  testing::Reference ref(p.config());
+  long from_rest_wrong = 0;
+  long from_rest_converged = 0;
+  for (std::uint64_t k = 0; k < static_cast<std::uint64_t>(11 * kRate); ++k) {
+    const sim::SimPair sp = gen.at(k);
+    const double r = ref.next(sp);
+    const Estimate e = p.process(sp.pair).fused;
+    if ((e.flags & kEstNotConverged) != 0) continue;
+    ++from_rest_converged;
+    const double error = std::abs(e.omega - r);
+    if (error > 5.0 * e.sigma && error > kTwoDegPerS) ++from_rest_wrong;
+  }
+  EXPECT_GT(from_rest_converged, 9 * 400);
+  EXPECT_EQ(from_rest_wrong, 0);
+  EXPECT_NEAR(p.noise_meter().scale(), 2.0, 0.15);
+}
+
+// A calibration that no longer fits (sensor 2's offset along the baseline
+// moved by 60 mg, as a board knocked on its mount): the monitor finds the
+// estimate inconsistent with the measurements, says so and starts again.
+TEST(FusedRestart, TheMonitorRestartsWhenTheCalibrationStopsFitting) {
+  testing::SwingSpec spec;
+  spec.rate_hz = 400.0;
+  spec.seed = 2;
+  const sim::PairGenerator gen = testing::make_swing(spec);
+  Pipeline p(testing::config_for(gen));
+  const auto at = [&](double t) { return static_cast<std::uint64_t>(t * spec.rate_hz); };
+  long inconsistent_before = 0;
+  long inconsistent_after = 0;
+  bool converged_before = false;
+  for (std::uint64_t k = 0; k < at(16.0); ++k) {
+    if (k == at(8.0)) {
+      CalibrationSet moved = p.config().calibration;
+      moved.accel[1].offset += Vec3(0.06 * kStandardGravity, 0.0, 0.0);
+      ASSERT_TRUE(p.set_calibration(moved));
+    }
+    const Estimate e = p.process(gen.at(k).pair).fused;
+    const bool flagged = (e.flags & kEstInconsistent) != 0;
+    if (k < at(8.0)) {
+      inconsistent_before += flagged ? 1 : 0;
+      if (k > at(6.0)) converged_before = converged_before || (e.flags & kEstNotConverged) == 0;
+    } else {
+      inconsistent_after += flagged ? 1 : 0;
+    }
+  }
+  EXPECT_TRUE(converged_before);
+  EXPECT_EQ(inconsistent_before, 0);
+  EXPECT_GE(inconsistent_after, 1);
+}
+
+// No false alarms on ordinary runs from rest: ten seeds, 10 s each.
+TEST(FusedRestart, TheMonitorIsQuietOnOrdinaryRuns) {
+  long inconsistent = 0;
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    testing::SwingSpec spec;
+    spec.rate_hz = 400.0;
+    spec.seed = seed;
+    spec.release_deg = 15.0 + 3.0 * static_cast<double>(seed);
+    const sim::PairGenerator gen = testing::make_swing(spec);
+    Pipeline p(testing::config_for(gen));
+    for (std::uint64_t k = 0; k < 11 * 400; ++k) {
+      if ((p.process(gen.at(k).pair).fused.flags & kEstInconsistent) != 0) ++inconsistent;
+    }
+  }
+  EXPECT_EQ(inconsistent, 0);
+}
+
+TEST(NoiseMeter, MeasuresWhiteNoiseAndIgnoresSlowMotion) {
+  constexpr double kModel = 0.05;  // m/s^2 per sample
+  NoiseMeter meter(kModel, 400.0);
+  EXPECT_DOUBLE_EQ(meter.scale(), 1.0);  // nothing seen yet
+  // A slow swing of 5 m/s^2 at 0.4 Hz, plus white noise of 0.08 m/s^2.
+  std::uint64_t state = 12345;
+  const auto gaussian = [&state] {
+    // Box-Muller on a 64-bit LCG: deterministic, good enough for a mean |x|.
+    const auto uniform = [&state] {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      return (static_cast<double>(state >> 11) + 0.5) / 9007199254740992.0;
+    };
+    return std::sqrt(-2.0 * std::log(uniform())) * std::cos(2.0 * kPi * uniform());
+  };
+  for (int k = 0; k < 4000; ++k) {
+    const double slow = 5.0 * std::sin(2.0 * kPi * 0.4 * k / 400.0);
+    std::array<Vec3, 2> a;
+    for (auto& v : a)
+      v = Vec3(slow + 0.08 * gaussian(), 0.08 * gaussian(), 9.8 + 0.08 * gaussian());
+    meter.add(a);
+  }
+  EXPECT_NEAR(meter.measured_sigma_mps2(), 0.08, 0.004);
+  EXPECT_NEAR(meter.scale(), 0.08 / kModel, 0.1);
+  // A gap breaks the differences (no jump is taken for noise) but keeps the level.
+  meter.break_sequence();
+  meter.add({Vec3(100.0, 0.0, 0.0), Vec3(100.0, 0.0, 0.0)});
+  EXPECT_NEAR(meter.measured_sigma_mps2(), 0.08, 0.004);
+}
+
+}  // namespace
+}  // namespace omega
