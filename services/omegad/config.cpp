@@ -471,6 +471,8 @@ void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
   r.number("sensor1_radius_m", c.sensor1_radius_m, 0.0, 100.0, " metres from the pivot", true);
   r.number("release_deg", c.release_deg, 0.0, 90.0, " degrees from the vertical", true);
   r.number("release_after_s", c.release_after_s, 0.0, 3600.0, " seconds after start-up");
+  r.choice("motion_clock", c.motion_clock,
+           {{"start", std::string("start")}, {"wall", std::string("wall")}});
   r.number("damping_per_s", c.damping_per_s, 0.0, 10.0, " per second");
   r.number("rerelease_period_s", c.rerelease_period_s, 1.0, 86400.0, " seconds");
   r.integer("seed", c.seed, 0, std::numeric_limits<std::int64_t>::max(), "");

@@ -177,6 +177,13 @@ struct SimulationConfig {
   /// The arm is held at release_deg from start-up until this long after it,
   /// so the estimators start on a body at rest, as on a real rig.
   double release_after_s = 1.0;
+  /// What the swing's time is measured from. "start": start-up (the arm is
+  /// held for release_after_s, then let go: every start meets a body at
+  /// rest). "wall": the wall clock, the arm being let go at every multiple
+  /// of rerelease_period_s of UTC time, so that a daemon restarted (by its
+  /// watchdog, by hand) meets the arm where it would have been, mid-swing,
+  /// as on a real rig; release_after_s is then not used.
+  std::string motion_clock = "start";
   double damping_per_s = 0.01;  ///< viscous damping c: the energy decays as exp(-c t)
   double rerelease_period_s = 60.0;
   std::uint64_t seed = 1;

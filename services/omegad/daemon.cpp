@@ -121,6 +121,7 @@ class Daemon {
   double pair_rate_hz_ = 0.0;
   double message_rate_hz_ = 0.0;
   AcquisitionCounters last_counters_{};
+  std::uint64_t last_inconsistencies_ = 0;
   std::string faults_summary_ = "no faults";
 };
 
@@ -420,6 +421,10 @@ void Daemon::report(MonoNs now) {
   note(misaligned, "misaligned pair", "misaligned pairs");
   note(missed, "missed tick", "missed ticks");
   note(recoveries, "sensor recovery", "sensor recoveries");
+  const std::uint64_t inconsistencies = sampler_->inconsistencies();
+  note(inconsistencies - last_inconsistencies_, "estimate inconsistent with the data (reacquiring)",
+       "estimates inconsistent with the data (reacquiring)");
+  last_inconsistencies_ = inconsistencies;
   faults_summary_ = faults.empty()
                         ? "no faults"
                         : fmt::format("faults in {:.0f} s: {}", dt, fmt::join(faults, ", "));
@@ -517,7 +522,11 @@ ordered_json Daemon::status_json() const {
   s["sensors"] = sensors;
   PublishedSample latest;
   ordered_json estimator = {{"kind", to_string(config_.estimator.kind)}};
-  if (publisher_->latest(latest)) estimator["converged"] = (latest.flags & kFlagConverged) != 0;
+  if (publisher_->latest(latest)) {
+    estimator["converged"] = (latest.flags & kFlagConverged) != 0;
+    estimator["sign_unknown"] = (latest.flags & kFlagSignUnknown) != 0;
+  }
+  estimator["inconsistencies"] = sampler_->inconsistencies();
   s["estimator"] = estimator;
   ordered_json calibration = {{"file", calibration_.file}, {"applied", calibration_.applied}};
   if (calibration_.applied) {

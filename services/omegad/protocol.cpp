@@ -132,6 +132,8 @@ std::string_view flag_name(SampleFlag flag) noexcept {
     case kFlagRecovered: return "recovered";
     case kFlagSimulated: return "simulated";
     case kFlagIrregularTick: return "irregular_tick";
+    case kFlagSignUnknown: return "sign_unknown";
+    case kFlagInconsistent: return "inconsistent";
   }
   return "unknown";
 }
@@ -231,6 +233,7 @@ nlohmann::ordered_json simulation_status(const SimulationConfig& sim) {
   return {{"profile", sim.profile},
           {"release_deg", sim.release_deg},
           {"rerelease_period_s", sim.rerelease_period_s},
+          {"motion_clock", sim.motion_clock},
           {"sensor1_radius_m", sim.sensor1_radius_m},
           {"sensor_errors", to_string(sim.sensor_errors)},
           {"seed", sim.seed}};

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -253,6 +254,20 @@ class StillPosesMotion final : public sim::MotionProfile {
   double move_s_;
 };
 
+/// Sim time 0, the first release, on the daemon's monotonic clock. "start":
+/// release_after_s after start-up, so the arm is at rest while the chips
+/// come up and the estimators start, and a user sees the swing begin.
+/// "wall": the last multiple of rerelease_period_s of UTC time, so the swing
+/// carries on across restarts.
+MonoNs first_release_ns(const SimulationConfig& s, MonoNs now) {
+  if (s.motion_clock != "wall") return now + static_cast<MonoNs>(s.release_after_s * 1e9);
+  const auto wall_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                           std::chrono::system_clock::now().time_since_epoch())
+                           .count();
+  const auto period_ns = static_cast<std::int64_t>(s.rerelease_period_s * 1e9);
+  return now - static_cast<MonoNs>(wall_ns % period_ns);
+}
+
 }  // namespace
 
 void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock& clock) {
@@ -286,11 +301,7 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
     } else {
       motion_ = std::make_shared<const sim::PendulumMotion>(pendulum);
     }
-    // Sim time 0 is the first release: held until then, the arm is at rest
-    // while the chips come up and the estimators start, and a user sees the
-    // swing begin.
-    sources_ = sim::make_sources(motion_, rig, errors, noise,
-                                 clock.now() + static_cast<MonoNs>(s.release_after_s * 1e9));
+    sources_ = sim::make_sources(motion_, rig, errors, noise, first_release_ns(s, clock.now()));
   } catch (const std::exception& error) {
     throw RigError(fmt::format("simulation: {}", error.what()));
   }
@@ -350,8 +361,9 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
       s.profile == "poses"
           ? fmt::format("the body held still in {} orientations ({}), {} s each, {} s to turn",
                         pose_cycle(s).size(), s.pose_set, s.pose_hold_s, s.pose_move_s)
-          : fmt::format("the article's pendulum released from {} deg (again every {} s)",
-                        s.release_deg, s.rerelease_period_s),
+          : fmt::format("the article's pendulum released from {} deg (again every {} s{})",
+                        s.release_deg, s.rerelease_period_s,
+                        s.motion_clock == "wall" ? ", in phase with the wall clock" : ""),
       s.sensor1_radius_m, config.estimator.baseline_m.x(), config.estimator.baseline_m.y(),
       config.estimator.baseline_m.z(), to_string(s.sensor_errors), config.sensors.addresses[0],
       config.sensors.addresses[1], config.sensors.bus_khz, to_string(config.trigger.mode));

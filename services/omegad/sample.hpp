@@ -35,9 +35,15 @@ enum SampleFlag : std::uint32_t {
   /// The tick came more than a quarter period off its expected spacing (a
   /// trigger that jitters); the estimate is made, from unevenly spaced samples.
   kFlagIrregularTick = 1u << 11,
+  /// The rate's magnitude is measured, its sign not yet observable (a steady
+  /// spin, a start near the peak of a swing): omega is +|omega|.
+  kFlagSignUnknown = 1u << 12,
+  /// The estimate disagreed with the measurements beyond chance; the
+  /// estimator restarted its acquisition (counted in status).
+  kFlagInconsistent = 1u << 13,
 };
 
-inline constexpr int kSampleFlagCount = 12;
+inline constexpr int kSampleFlagCount = 14;
 
 struct PublishedSample {
   std::uint64_t seq = 0;

@@ -175,6 +175,11 @@ void Sampler::publish(const PipelineOutput& out, const SamplePair& pair) {
   if ((pf & kPairSensorRecovered) != 0) flags |= kFlagRecovered;
   if ((pf & kPairIrregularTick) != 0) flags |= kFlagIrregularTick;
   if (rig_.simulated()) flags |= kFlagSimulated;
+  if ((estimate.flags & kEstSignUnknown) != 0 && !held) flags |= kFlagSignUnknown;
+  if ((estimate.flags & kEstInconsistent) != 0) {
+    flags |= kFlagInconsistent;
+    inconsistencies_.fetch_add(1, std::memory_order_relaxed);
+  }
   s.flags = flags;
 
   publisher_.push(s);

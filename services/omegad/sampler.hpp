@@ -67,6 +67,11 @@ class Sampler {
   [[nodiscard]] std::uint64_t valid_pairs() const noexcept {
     return valid_pairs_.load(std::memory_order_relaxed);
   }
+  /// Times the estimator found its estimate inconsistent with the data and
+  /// started acquiring again.
+  [[nodiscard]] std::uint64_t inconsistencies() const noexcept {
+    return inconsistencies_.load(std::memory_order_relaxed);
+  }
   /// Acquisition results other than a pair (timeouts, trigger errors).
   [[nodiscard]] std::uint64_t failed_waits() const noexcept {
     return failed_waits_.load(std::memory_order_relaxed);
@@ -102,6 +107,7 @@ class Sampler {
   std::atomic<bool> stopping_{false};
   std::atomic<std::uint64_t> progress_{0};
   std::atomic<std::uint64_t> valid_pairs_{0};
+  std::atomic<std::uint64_t> inconsistencies_{0};
   std::atomic<std::uint64_t> failed_waits_{0};
   SeqlockCell<SamplerSnapshot> snapshot_;
 

@@ -12,8 +12,9 @@ namespace omega::recording {
 namespace {
 
 constexpr std::array<std::string_view, kPublishedFlagCount> kFlagNames = {
-    "synced",     "calibrated",  "saturated", "converged", "gated",     "fault",
-    "misaligned", "missed_tick", "overrun",   "recovered", "simulated", "irregular_tick"};
+    "synced",    "calibrated",     "saturated",    "converged",   "gated",
+    "fault",     "misaligned",     "missed_tick",  "overrun",     "recovered",
+    "simulated", "irregular_tick", "sign_unknown", "inconsistent"};
 
 double finite_or_nan(double value) {
   return std::isfinite(value) ? value : std::numeric_limits<double>::quiet_NaN();
@@ -69,6 +70,8 @@ PublishedValues published_values(const PipelineOutput& out, const SamplePair& pa
   if ((pf & kPairSensorRecovered) != 0) flags |= kPubRecovered;
   if (simulated) flags |= kPubSimulated;
   if ((pf & kPairIrregularTick) != 0) flags |= kPubIrregularTick;
+  if ((estimate.flags & kEstSignUnknown) != 0 && !held) flags |= kPubSignUnknown;
+  if ((estimate.flags & kEstInconsistent) != 0) flags |= kPubInconsistent;
   v.flags = flags;
   return v;
 }

@@ -39,8 +39,10 @@ enum PublishedFlag : std::uint32_t {
   kPubRecovered = 1u << 9,
   kPubSimulated = 1u << 10,
   kPubIrregularTick = 1u << 11,
+  kPubSignUnknown = 1u << 12,
+  kPubInconsistent = 1u << 13,
 };
-inline constexpr int kPublishedFlagCount = 12;
+inline constexpr int kPublishedFlagCount = 14;
 /// "synced", "calibrated", ... as the protocol names them.
 [[nodiscard]] std::string_view published_flag_name(int bit) noexcept;
 

@@ -319,7 +319,8 @@ void wait_for_uptime(LineClient& client, double seconds) {
 
 TEST_F(SimDaemon, FusedEstimatesAgreeWithTheTruthWithinTheirSigma) {
   // The shipped simulation: residual calibration errors and noise on both
-  // chips, 5 to 9 s after start-up (the arm is let go at 1 s). The fused
+  // chips, 5 to 9 s after start-up (the arm swings in phase with the wall
+  // clock, so the daemon met it wherever it was). The fused
   // estimator aims at 90-99 % of its errors within 2 sigma on its own
   // benches; through the live chain on a busy machine (ticks lost, pairs
   // held) it has been seen between 70 % and 100 %, so the bound here is set
@@ -361,6 +362,58 @@ TEST(SimTruth, WithIdealChipsTheChainAddsNoError) {
   EXPECT_LT(std::abs(c.gyro_offset_ms), 1.0) << "ideal gyros see the truth at the same instant";
   EXPECT_LT(c.gyro_residual_rms_degps, 0.3);
   EXPECT_EQ(daemon.terminate().code, 0);
+}
+
+TEST(SimTruth, ARestartMeetsTheArmMidSwingAndIsNeverConfidentlyWrong) {
+  // config/sim.toml takes the swing's phase from the wall clock, as a real
+  // arm keeps swinging whatever the daemon does. Killed (as the watchdog
+  // does) and started again, the daemon meets the arm in motion; nothing it
+  // publishes is flagged converged while confidently wrong, and it converges.
+  TempDir dir;
+  const std::string config = SimConfig().text();
+  ASSERT_TRUE(std::regex_search(config, std::regex(R"(motion_clock = ["']wall["'])")))
+      << "config/sim.toml";
+  {
+    DaemonProcess first(dir, config);
+    ASSERT_TRUE(first.wait_ready()) << first.log();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    first.signal(SIGKILL);
+  }
+  DaemonProcess second(dir, config);
+  ASSERT_TRUE(second.wait_ready()) << second.log();
+  std::vector<LineClient> clients;
+  clients.emplace_back(second.socket());
+  clients[0].read_json();
+  clients[0].request(R"({"cmd":"watch"})", "WATCH");
+  const std::vector<json> messages = collect(clients, 6000)[0].messages;
+  ASSERT_GT(messages.size(), 800u);
+  double fastest_early = 0.0;
+  std::size_t converged = 0;
+  std::size_t confidently_wrong = 0;
+  std::size_t sign_unknown_and_converged = 0;
+  const auto first_ns = messages.front()["t_mono_ns"].get<std::int64_t>();
+  for (const json& m : messages) {
+    if (!m.contains("truth")) continue;
+    const double truth = m["truth"]["omega"].get<double>();
+    if (m["t_mono_ns"].get<std::int64_t>() - first_ns < 1'000'000'000) {
+      fastest_early = std::max(fastest_early, std::abs(truth));
+    }
+    const auto flags = m["flags"].get<std::vector<std::string>>();
+    const auto has = [&flags](const char* f) {
+      return std::find(flags.begin(), flags.end(), f) != flags.end();
+    };
+    if (!has("converged") || !m.contains("omega")) continue;
+    ++converged;
+    if (has("sign_unknown")) ++sign_unknown_and_converged;
+    const double error = std::abs(m["omega"].get<double>() - truth);
+    if (error > 5.0 * m["sigma"].get<double>() && error > 2.0 * kDegToRad) ++confidently_wrong;
+  }
+  // A 30-degree swing at 73 deg/s peak: over any second the arm passes 40.
+  EXPECT_GT(fastest_early * kRadToDeg, 20.0) << "the restarted daemon met an arm at rest";
+  EXPECT_GT(converged, messages.size() / 3) << "it converged within a few seconds";
+  EXPECT_EQ(confidently_wrong, 0u);
+  EXPECT_EQ(sign_unknown_and_converged, 0u);
+  EXPECT_EQ(second.terminate().code, 0) << second.log();
 }
 
 TEST_F(SimDaemon, SixtyFourClientsAtOnce) {
