@@ -1,9 +1,10 @@
 // Accuracy benchmark: the article's nine pendulum runs through the simulator
-// and the full pipeline, laid out like the article's Table 1.
+// and the full pipeline, laid out like the article's Table 1, at the article's
+// rate (100 Hz), the shipped default pair rate (400 Hz) and 1 kHz.
 //
 // Each run: the article's pendulum (sim::article_pendulum) released at t = 0
 // from 15, 30 or 45 deg, sensor 1 at 1.77 m, baseline D = 0.533, 0.833 or
-// 1.133 m, 10 s, sampled at 100 Hz (as the article) and at 1 kHz. Each chip
+// 1.133 m, 10 s, sampled at 100 Hz (as the article), 400 Hz and 1 kHz. Each chip
 // carries residual calibration errors drawn from
 // sim::ErrorSigmas::residual_after_calibration() (5 mg bias, 0.5 % scale,
 // 0.3 deg misalignment, datasheet noise), one draw per seed; results are
@@ -65,6 +66,11 @@ constexpr ArticleCell kArticle[3][3] = {
 struct Accumulator {
   omega::metrics::ErrorSums sums;
   double worst_seed_min = 0.0;  ///< largest per-seed min-rate RMS, deg/s
+  double worst_seed_run = 0.0;  ///< largest per-seed run RMS, deg/s
+  double lowest_seed_coverage = 1.0;
+  double highest_seed_coverage = 0.0;
+  long worst_seed_sign_errors = 0;
+  long inconsistent = 0;  ///< fused: consistency-monitor restarts
 
   [[nodiscard]] double min_rms() const { return sums.min_rms() * kRadToDeg; }
   [[nodiscard]] double max_rms() const { return sums.max_rms() * kRadToDeg; }
@@ -79,6 +85,7 @@ struct Series {
   std::vector<double> omega[3];   ///< fused, centripetal, tangential
   std::vector<double> sigma[3];
   double peak = 0.0;
+  long inconsistent = 0;  ///< fused estimates flagged kEstInconsistent
 };
 
 /// A motion profile delayed by `delay` seconds: the pendulum is released at
@@ -130,6 +137,7 @@ Series run_once(double rate_hz, double baseline_m, double release_deg, std::uint
     const double reference = reference_filter.filter(truth);
     const PipelineOutput out = pipeline.process(sp.pair);
     if (k < hold) continue;
+    if ((out.fused.flags & kEstInconsistent) != 0) ++s.inconsistent;
     const Estimate* est[3] = {&out.fused, &out.centripetal, &out.tangential};
     for (int e = 0; e < 3; ++e) {
       s.omega[e].push_back(est[e]->omega);
@@ -152,6 +160,12 @@ void accumulate(const Series& s, double rate_hz, std::array<Accumulator, 3>& acc
     if (seed.min_n > 0) {
       acc[e].worst_seed_min = std::max(acc[e].worst_seed_min, seed.min_rms() * kRadToDeg);
     }
+    if (seed.run_n > 0) {
+      acc[e].worst_seed_run = std::max(acc[e].worst_seed_run, seed.run_rms() * kRadToDeg);
+      acc[e].lowest_seed_coverage = std::min(acc[e].lowest_seed_coverage, seed.coverage());
+      acc[e].highest_seed_coverage = std::max(acc[e].highest_seed_coverage, seed.coverage());
+    }
+    acc[e].worst_seed_sign_errors = std::max(acc[e].worst_seed_sign_errors, seed.sign_errors);
   }
 }
 
@@ -220,18 +234,22 @@ int main(int argc, char** argv) {
     std::printf(
         "| rate | D m | rel. | peak | article min | article max | fused min | fused max | fused "
         "run "
-        "| fused worst-seed min | cov 2σ | centr. min | centr. max | centr. run | tang. min | "
-        "tang. max | tang. run | sign f/c/t | targets |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        "| worst-seed min | worst-seed run | cov 2σ | cov per seed | incons. | centr. min | centr. "
+        "max | centr. run | tang. min | tang. max | tang. run | sign f/c/t | targets |\n");
+    std::printf(
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "\n");
   } else {
     std::printf(
-        "%5s %6s %4s %6s | %7s %7s | %6s %6s %6s %6s %5s | %6s %6s %6s | %6s %6s %7s | %-9s | %s\n",
+        "%5s %6s %4s %6s | %7s %7s | %6s %6s %6s %6s %6s %5s %11s %3s | %6s %6s %6s | %6s %6s %7s "
+        "| "
+        "%-9s | %s\n",
         "rate", "D m", "rel", "peak", "art.min", "art.max", "f.min", "f.max", "f.run", "f.wmin",
-        "cov", "c.min", "c.max", "c.run", "t.min", "t.max", "t.run", "sign f/c/t",
-        "targets (1 kHz)");
+        "f.wrun", "cov", "seed cov", "inc", "c.min", "c.max", "c.run", "t.min", "t.max", "t.run",
+        "sign f/c/t", "targets (400 Hz, 1 kHz; every seed)");
   }
   bool all_met = true;
-  for (double rate : {100.0, 1000.0}) {
+  for (double rate : {100.0, 400.0, 1000.0}) {
     for (int di = 0; di < 3; ++di) {
       for (int ri = 0; ri < 3; ++ri) {
         const double baseline = omega::sim::kArticleBaselines[static_cast<std::size_t>(di)];
@@ -243,36 +261,48 @@ int main(int argc, char** argv) {
               run_once(rate, baseline, release, first_seed + static_cast<std::uint64_t>(s));
           peak = std::max(peak, series.peak);
           accumulate(series, rate, acc);
+          acc[0].inconsistent += series.inconsistent;
         }
         const ArticleCell& art = kArticle[di][ri];
         std::string verdict = "-";
-        if (rate == 1000.0) {
-          const bool min_ok = acc[0].min_rms() * 2.0 <= art.min_rate_error;
-          const bool run_ok = acc[0].run_rms() <= 1.0;
-          const bool sign_ok = acc[0].sign_errors() == 0;
+        if (rate >= 400.0) {
+          // Every seed, not only the pooled figure: a user has one rig.
+          const Accumulator& f = acc[0];
+          const bool min_ok = f.worst_seed_min * 2.0 <= art.min_rate_error;
+          const bool run_ok = f.worst_seed_run <= 1.0;
+          const bool sign_ok = f.sign_errors() == 0;
+          const bool cov_ok = f.lowest_seed_coverage >= 0.90 && f.highest_seed_coverage <= 0.99;
+          const bool quiet = f.inconsistent == 0;
           verdict = std::string(min_ok ? "min ok" : "MIN MISS") + "," +
-                    (run_ok ? "run ok" : "RUN MISS") + "," + (sign_ok ? "sign ok" : "SIGN MISS");
-          all_met = all_met && min_ok && run_ok && sign_ok;
+                    (run_ok ? "run ok" : "RUN MISS") + "," + (sign_ok ? "sign ok" : "SIGN MISS") +
+                    "," + (cov_ok ? "cov ok" : "COV MISS") + (quiet ? "" : ",INCONSISTENT");
+          all_met = all_met && min_ok && run_ok && sign_ok && cov_ok && quiet;
         }
-        const char* fmt =
-            markdown
-                ? "| %.0f Hz | %.3f | %.0f° | %.1f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | "
-                  "%.1f %% | "
-                  "%.3f | %.3f | %.3f | %.3f | %.3f | %.2f | %ld/%ld/%ld | %s |\n"
-                : "%5.0f %6.3f %4.0f %6.1f | %7.3f %7.3f | %6.3f %6.3f %6.3f %6.3f %4.1f%% | %6.3f "
-                  "%6.3f %6.3f | %6.3f %6.3f %7.2f | %ld/%ld/%ld | %s\n";
+        char seed_cov[32];
+        std::snprintf(seed_cov, sizeof seed_cov, "%.0f-%.0f %%",
+                      100.0 * acc[0].lowest_seed_coverage, 100.0 * acc[0].highest_seed_coverage);
+        const char* fmt = markdown
+                              ? "| %.0f Hz | %.3f | %.0f° | %.1f | %.3f | %.3f | %.3f | %.3f | "
+                                "%.3f | %.3f | %.3f | "
+                                "%.1f %% | %s | %ld | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f | "
+                                "%ld/%ld/%ld | %s |\n"
+                              : "%5.0f %6.3f %4.0f %6.1f | %7.3f %7.3f | %6.3f %6.3f %6.3f %6.3f "
+                                "%6.3f %4.1f%% %11s "
+                                "%3ld | %6.3f %6.3f %6.3f | %6.3f %6.3f %7.2f | %ld/%ld/%ld | %s\n";
         std::printf(fmt, rate, baseline, release, peak * kRadToDeg, art.min_rate_error,
                     art.max_rate_error, acc[0].min_rms(), acc[0].max_rms(), acc[0].run_rms(),
-                    acc[0].worst_seed_min, 100.0 * acc[0].coverage(), acc[1].min_rms(),
-                    acc[1].max_rms(), acc[1].run_rms(), acc[2].min_rms(), acc[2].max_rms(),
-                    acc[2].run_rms(), acc[0].sign_errors(), acc[1].sign_errors(),
-                    acc[2].sign_errors(), verdict.c_str());
+                    acc[0].worst_seed_min, acc[0].worst_seed_run, 100.0 * acc[0].coverage(),
+                    seed_cov, acc[0].inconsistent, acc[1].min_rms(), acc[1].max_rms(),
+                    acc[1].run_rms(), acc[2].min_rms(), acc[2].max_rms(), acc[2].run_rms(),
+                    acc[0].sign_errors(), acc[1].sign_errors(), acc[2].sign_errors(),
+                    verdict.c_str());
       }
     }
   }
   (void)sep;
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  std::printf("\nAll 1 kHz targets met: %s. Elapsed %.1f s.\n", all_met ? "yes" : "no", elapsed);
+  std::printf("\nAll 400 Hz and 1 kHz targets met for every seed: %s. Elapsed %.1f s.\n",
+              all_met ? "yes" : "no", elapsed);
   return 0;
 }
