@@ -637,19 +637,18 @@ class FusedCore final : public FusedEstimator::Impl {
     return true;
   }
 
-  /// Moving, at a rate whose magnitude y1 gives, within the calibration
-  /// residuals, and whose sign (kGeneral: direction in the plane
-  /// perpendicular to d) it cannot give at all: one filter per hypothesis.
-  /// Magnitudes: kMagnitudeNodes quantiles of |omega|^2 = m +- its sigma (a
-  /// single Gaussian in |omega| would miss the small rates that a
-  /// differential bias makes look large: near zero sqrt(m) is anything but
-  /// linear). Directions: kDirections evenly round the circle (kFixedAxis:
-  /// + and -), each spread over its share of it. Only the motion tells them
-  /// apart: alpha carries each hypothesis along its own path, and the wrong
-  /// ones soon predict a centripetal signal that is not measured, each
-  /// filter's own error states having had their chance to explain it. A
-  /// constant spin never tells the signs apart, and none is chosen.
+  /// kFixedAxis, moving, at a rate whose magnitude y1 gives, within the
+  /// calibration residuals, and whose sign it cannot give at all: one filter
+  /// per hypothesis, + and - times kMagnitudeNodes quantiles of |omega|^2 =
+  /// m +- its sigma (a single Gaussian in |omega| would miss the small rates
+  /// that a differential bias makes look large: near zero sqrt(m) is
+  /// anything but linear). Only the motion tells them apart: alpha carries
+  /// each hypothesis along its own path, and the wrong ones soon predict a
+  /// centripetal signal that is not measured, each filter's own error states
+  /// having had their chance to explain it. A constant spin never tells the
+  /// signs apart, and none is chosen.
   void spawn_branches(const Vec3& y, double y1_sigma_total) {
+    static_assert(R == 1, "kGeneral finds its direction with the acquisition fit");
     const double m = -y(0);
     const double floor = config_.initial_rate_sigma_radps;
     std::array<double, kMagnitudeNodes> radius{};
@@ -666,24 +665,10 @@ class FusedCore final : public FusedEstimator::Impl {
       const double radial_sd =
           0.25 * (at(k + 1) - at(k - 1)) * (k == 0 || k == kMagnitudeNodes - 1 ? 2.0 : 1.0);
       const double radial_var = radial_sd * radial_sd + floor * floor;
-      const double r = at(k);
-      const double tangential = r * kPi / kDirections;
-      for (int d = 0; d < kDirections; ++d) {
-        Rates direction;
-        RateCov cov;
-        if constexpr (R == 1) {
-          direction(0) = d == 0 ? 1.0 : -1.0;
-          cov(0, 0) = radial_var;
-        } else {
-          const double angle = 2.0 * kPi * d / kDirections;
-          direction << std::cos(angle), std::sin(angle);
-          const Rates across(-direction(1), direction(0));
-          cov = radial_var * direction * direction.transpose() +
-                (tangential * tangential + floor * floor) * across * across.transpose();
-        }
+      for (const double sign : {1.0, -1.0}) {
         Branch& branch = branches_[static_cast<std::size_t>(branch_count_++)];
         branch.ekf = ekf_;  // the configured priors and walks
-        branch.ekf.start(r * direction, cov);
+        branch.ekf.start(Rates::Constant(sign * at(k)), RateCov::Constant(radial_var));
         branch.log_weight = 0.0;
       }
     }
@@ -1024,13 +1009,12 @@ class FusedCore final : public FusedEstimator::Impl {
   static constexpr double kUnestimatedAlphaScaleShare = 0.8;
   static constexpr double kStillShift = 3.0;
 
-  /// Hypotheses about a rate met in motion: its sign (kGeneral: its
-  /// direction, eight round the circle) times its magnitude (the spread of
-  /// y1 over +-kMagnitudeSpanSigmas).
-  static constexpr int kDirections = R == 1 ? 2 : 8;
-  static constexpr int kMagnitudeNodes = R == 1 ? 7 : 3;
+  /// Hypotheses about a rate met in motion (kFixedAxis): its sign times
+  /// its magnitude (the spread of y1 over +-kMagnitudeSpanSigmas). kGeneral
+  /// has none (its acquisition fit finds the direction).
+  static constexpr int kMagnitudeNodes = 7;
   static constexpr double kMagnitudeSpanSigmas = 3.0;
-  static constexpr int kBranchCount = kDirections * kMagnitudeNodes;
+  static constexpr int kBranchCount = R == 1 ? 2 * kMagnitudeNodes : 1;
   static constexpr double kMergeSigmas = 1.0;
   /// A hypothesis this many times less likely than the best is dropped.
   static constexpr double kBranchOdds = 1e6;
