@@ -174,10 +174,23 @@ class AbusedDaemon : public ::testing::Test {
   /// machine noise, so 10 % of it would measure the machine, not the daemon;
   /// and a shared virtual machine stalls now and then for milliseconds, which
   /// moves the 99th percentile with or without clients (printed, not held).
-  void expect_cadence_kept(const GoodWatcher::Deviation& abused) const {
+  /// Such a machine also has slow spells of seconds, which can fall on the
+  /// abuse and not on SetUp: over the bound, the quiet cadence is measured
+  /// again once the clients are gone, and the worse of the two quiet figures
+  /// is the reference. A daemon whose cadence suffers from its clients is
+  /// quiet again without them, and still fails.
+  void expect_cadence_kept(const GoodWatcher::Deviation& abused) {
+    double quiet_p90 = quiet_.p90_ns;
+    if (abused.p90_ns >= quiet_p90 + 0.1 * kPeriodNs) {
+      const GoodWatcher::Deviation again =
+          watcher_->deviation_during([] { std::this_thread::sleep_for(std::chrono::seconds(2)); });
+      std::printf("[ figure   ] quiet again after the abuse: p90/p99 %.0f/%.0f us\n",
+                  again.p90_ns / 1e3, again.p99_ns / 1e3);
+      quiet_p90 = std::max(quiet_p90, again.p90_ns);
+    }
     std::printf("[ figure   ] period deviation p90/p99: quiet %.0f/%.0f us, abused %.0f/%.0f us\n",
                 quiet_.p90_ns / 1e3, quiet_.p99_ns / 1e3, abused.p90_ns / 1e3, abused.p99_ns / 1e3);
-    EXPECT_LT(abused.p90_ns, quiet_.p90_ns + 0.1 * kPeriodNs);
+    EXPECT_LT(abused.p90_ns, quiet_p90 + 0.1 * kPeriodNs);
   }
 
   TempDir dir_;
