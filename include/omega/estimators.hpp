@@ -92,8 +92,9 @@
 //   constant spin never decides, and is never flagged converged: its sign
 //   is not observable. kGeneral fits omega(0) from |omega0 + I(t)|^2 = m(t),
 //   I the integral of alpha, and starts the filter once the fit is decisive.
-//   Consistency: while tracking, the normalised innovations of the
-//   centripetal updates over the last second are summed; beyond their
+//   Consistency (src/estimators/consistency_monitor.hpp): while tracking,
+//   the normalised innovations of the centripetal updates over the last
+//   second are summed; beyond their
 //   chi-square 1e-9 quantile the estimate is flagged kEstInconsistent (a
 //   wrong branch, a knock, a calibration that no longer fits) and
 //   acquisition starts again. kEstNotConverged stays until one whole window

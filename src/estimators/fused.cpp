@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "consistency_monitor.hpp"
 #include "omega/estimators.hpp"
 
 namespace omega {
@@ -326,7 +327,12 @@ class FusedCore final : public FusedEstimator::Impl {
   using RateCov = typename Ekf::RateCov;
 
   FusedCore(const EstimatorContext& context, const FusedConfig& config)
-      : context_(context), config_(config), noise_(differential_noise(context)) {
+      : context_(context),
+        config_(config),
+        noise_(differential_noise(context)),
+        // Updates come once per correlation span (advance()).
+        monitor_(static_cast<int>(std::lround(kConsistencyWindowS * context.sample_rate_hz /
+                                              noise_.correlation_samples))) {
     // Columns: a1 along (d_hat, e2, e3) in g (the differential scale and
     // misalignment E2 - E1 acting on the common specific force), y (sensor
     // 2's own scale and misalignment acting on the difference itself), the
@@ -366,14 +372,10 @@ class FusedCore final : public FusedEstimator::Impl {
   }
 
   void reset() noexcept override {
-    phase_ = Phase::kStart;
+    restart_acquisition();
     has_previous_ = false;
     coast_s_ = 0.0;
     samples_to_update_ = 0;
-    still_ = Stillness{};
-    branch_count_ = 0;
-    monitor_ = Monitor{};
-    acq_fresh_ = true;
   }
 
   bool tracking() const noexcept override { return phase_ == Phase::kTrack; }
@@ -437,7 +439,7 @@ class FusedCore final : public FusedEstimator::Impl {
         case Phase::kTrack: {
           const Step step =
               advance(ekf_, y, a1_frame, dt, omega_parallel, verdict == Verdict::kRest, update_due);
-          if (step.updated) inconsistent = monitor(step.innovation.nis);
+          if (step.updated) inconsistent = monitor_.add(step.innovation.nis);
           break;
         }
       }
@@ -731,17 +733,17 @@ class FusedCore final : public FusedEstimator::Impl {
 
   void begin_tracking() {
     phase_ = Phase::kTrack;
-    monitor_ = Monitor{};
+    monitor_.reset();
   }
 
-  /// After the monitor found the filter inconsistent with the data: start
-  /// again from the stillness test, as after a reset, but with the signal's
-  /// history (previous sample, dt) kept.
-  void restart_acquisition() {
+  /// Back to the stillness test, with the signal's history (previous
+  /// sample, dt) kept: after the monitor found the filter inconsistent with
+  /// the data, and (with the history cleared) at reset.
+  void restart_acquisition() noexcept {
     phase_ = Phase::kStart;
     still_ = Stillness{};
     branch_count_ = 0;
-    monitor_ = Monitor{};
+    monitor_.reset();
     acq_fresh_ = true;
   }
 
@@ -800,45 +802,6 @@ class FusedCore final : public FusedEstimator::Impl {
   void apply_rest(Ekf& ekf) const {
     const double r_rate = config_.rest_rate_sigma_radps * config_.rest_rate_sigma_radps;
     ekf.update_at_rest(still_.reference_y, still_.reference_u, r_rate, noise_variance());
-  }
-
-  /// The consistency monitor: the normalised innovations of the
-  /// centripetal updates, summed over the last window_updates() updates,
-  /// follow a chi-square law with that many degrees of freedom while the
-  /// filter's model holds (they are spaced correlation_samples apart, so
-  /// nearly independent). A sum beyond its kInconsistentOdds quantile says
-  /// the filter and the measurements disagree beyond chance: a wrong branch,
-  /// a knock, a calibration that no longer fits. Returns true then. Until a
-  /// whole window has been seen consistent the estimate is not converged.
-  bool monitor(double nis) {
-    Monitor& m = monitor_;
-    const int window = window_updates();
-    // A single update can be far off (a knock); it counts at most this much,
-    // so one outlier cannot fire the monitor alone.
-    const double clipped = std::min(nis, kNisClip);
-    m.sum += clipped - m.ring[static_cast<std::size_t>(m.next)];
-    m.ring[static_cast<std::size_t>(m.next)] = clipped;
-    m.next = (m.next + 1) % window;
-    m.seen = std::min(m.seen + 1, window);
-    if (m.seen < window) return false;
-    if (m.sum > inconsistent_sum(window)) return true;
-    m.proven = true;
-    return false;
-  }
-
-  int window_updates() const {
-    const double updates_per_s = context_.sample_rate_hz / noise_.correlation_samples;
-    return std::clamp(static_cast<int>(std::lround(kConsistencyWindowS * updates_per_s)), 8,
-                      kMaxWindow);
-  }
-
-  /// The chi-square quantile for `dof` degrees of freedom at upper tail
-  /// 1 / kInconsistentOdds (Wilson-Hilferty; within a few % here).
-  static double inconsistent_sum(int dof) {
-    const double k = dof;
-    const double c = 2.0 / (9.0 * k);
-    const double q = 1.0 - c + kInconsistentZ * std::sqrt(c);
-    return k * q * q * q;
   }
 
   /// Block-wise stillness test. A block (still_block_s) is still when
@@ -980,7 +943,7 @@ class FusedCore final : public FusedEstimator::Impl {
         est.sigma = std::sqrt(n.dot(P * n) + sys * sys);
       }
       // Converged: a small sigma, and a whole consistency window behind it.
-      if (est.sigma > config_.converged_sigma_radps || !monitor_.proven) {
+      if (est.sigma > config_.converged_sigma_radps || !monitor_.proven()) {
         est.flags |= kEstNotConverged;
       }
     }
@@ -1018,23 +981,12 @@ class FusedCore final : public FusedEstimator::Impl {
   static constexpr double kMergeSigmas = 1.0;
   /// A hypothesis this many times less likely than the best is dropped.
   static constexpr double kBranchOdds = 1e6;
-  /// The consistency monitor's window, and its false-alarm odds per update:
-  /// at ~25 updates/s, 1e-9 is once in about a year and a half of running.
+  /// The consistency monitor's window (consistency_monitor.hpp).
   static constexpr double kConsistencyWindowS = 1.0;
-  static constexpr int kMaxWindow = 256;
-  static constexpr double kInconsistentZ = 6.0;  ///< the normal quantile of 1e-9
-  static constexpr double kNisClip = 25.0;
 
   struct Branch {
     Ekf ekf;
     double log_weight = 0.0;  ///< log evidence, the best branch at 0
-  };
-  struct Monitor {
-    std::array<double, kMaxWindow> ring{};
-    double sum = 0.0;
-    int next = 0;
-    int seen = 0;
-    bool proven = false;  ///< a whole window has been seen consistent
   };
 
   static constexpr int kFit = 2 + 2 * R;  ///< k', omega0, omega0 . b, b
@@ -1061,7 +1013,7 @@ class FusedCore final : public FusedEstimator::Impl {
   Phase phase_ = Phase::kStart;
   std::array<Branch, kBranchCount> branches_{};
   int branch_count_ = 0;
-  Monitor monitor_;
+  ConsistencyMonitor monitor_;
   double noise_scale2_ = 1.0;  ///< measured / modelled noise variance, >= 1
   Vec3 y_previous_ = Vec3::Zero();
   Vec3 a1_previous_ = Vec3::Zero();
