@@ -85,26 +85,40 @@ TEST(Smoother, ItsBackwardPassStartedMidSwingFindsTheRightBranch) {
   EXPECT_GT(changed, smoothed.size() * 6 / 10);
 }
 
+/// Seed 2's swing at 200 Hz for 6 s through the pipeline, as the smoother
+/// is given it: the pairs, and the converged fused estimates (NaN where not
+/// converged) with `offset` rad/s added, and their sigmas.
+struct CausalRun {
+  PipelineConfig config;
+  std::vector<SamplePair> pairs;
+  std::vector<double> omega;
+  std::vector<double> sigma;
+};
+CausalRun causal_run(double offset) {
+  SimulateOptions options = swing(2, 200.0);
+  options.seconds = 6.0;
+  const sim::PairGenerator generator = make_simulation(options);
+  CausalRun run;
+  run.config = pipeline_config(simulation_header(options, generator));
+  Pipeline pipeline(run.config);
+  for (std::uint64_t k = 0; k < simulation_pairs(options); ++k) {
+    run.pairs.push_back(generator.at(k).pair);
+    const PipelineOutput out = pipeline.process(run.pairs.back());
+    const bool trusted = (out.fused.flags & kEstNotConverged) == 0;
+    run.omega.push_back(trusted ? out.fused.omega + offset : std::nan(""));
+    run.sigma.push_back(out.fused.sigma);
+  }
+  return run;
+}
+
 TEST(Smoother, KeepsTheCausalEstimateWhereTheBackwardPassDisagrees) {
   // A causal estimate 0.5 rad/s off with a small sigma (as a forward pass on
   // a wrong branch would be): every combination fails the 4 sigma gate, and
   // the smoother keeps what it was given rather than average the two.
-  SimulateOptions options = swing(2, 200.0);
-  options.seconds = 6.0;
-  const sim::PairGenerator generator = make_simulation(options);
-  const PipelineConfig config = pipeline_config(simulation_header(options, generator));
-  Pipeline pipeline(config);
-  std::vector<SamplePair> pairs;
-  std::vector<double> omega;
-  std::vector<double> sigma;
-  for (std::uint64_t k = 0; k < simulation_pairs(options); ++k) {
-    pairs.push_back(generator.at(k).pair);
-    const PipelineOutput out = pipeline.process(pairs.back());
-    const bool trusted = (out.fused.flags & kEstNotConverged) == 0;
-    omega.push_back(trusted ? out.fused.omega + 0.5 : std::nan(""));
-    sigma.push_back(out.fused.sigma);
-  }
-  const SmoothedSeries s = smooth_two_filter(pairs, config, omega, sigma);
+  const CausalRun run = causal_run(0.5);
+  const std::vector<SamplePair>& pairs = run.pairs;
+  const std::vector<double>& omega = run.omega;
+  const SmoothedSeries s = smooth_two_filter(pairs, run.config, omega, run.sigma);
   EXPECT_EQ(s.combined, 0u);
   EXPECT_GT(s.inconsistent, pairs.size() * 5 / 10);
   for (std::size_t k = 0; k < pairs.size(); ++k) {
@@ -117,23 +131,11 @@ TEST(Smoother, KeepsTheCausalEstimateWhereTheBackwardPassDisagrees) {
 TEST(Smoother, CombinesByInverseVarianceWhereBothPassesAgree) {
   // Where the backward estimate is used, the smoothed sigma is the
   // inverse-variance combination of two: below the causal sigma.
-  SimulateOptions options = swing(2, 200.0);
-  options.seconds = 6.0;
-  const sim::PairGenerator generator = make_simulation(options);
-  const RecordingHeader header = simulation_header(options, generator);
-  const PipelineConfig config = pipeline_config(header);
-  Pipeline pipeline(config);
-  std::vector<SamplePair> pairs;
-  std::vector<double> omega;
-  std::vector<double> sigma;
-  for (std::uint64_t k = 0; k < simulation_pairs(options); ++k) {
-    pairs.push_back(generator.at(k).pair);
-    const PipelineOutput out = pipeline.process(pairs.back());
-    const bool trusted = (out.fused.flags & kEstNotConverged) == 0;
-    omega.push_back(trusted ? out.fused.omega : std::nan(""));
-    sigma.push_back(out.fused.sigma);
-  }
-  const SmoothedSeries s = smooth_two_filter(pairs, config, omega, sigma);
+  const CausalRun run = causal_run(0.0);
+  const std::vector<SamplePair>& pairs = run.pairs;
+  const std::vector<double>& omega = run.omega;
+  const std::vector<double>& sigma = run.sigma;
+  const SmoothedSeries s = smooth_two_filter(pairs, run.config, omega, sigma);
   // Each pass needs ~1.5 s to settle, test stillness or tell the sign, and
   // see a consistency window: the first and last of the 7 s have one pass.
   EXPECT_GT(s.combined, pairs.size() * 5 / 10);
@@ -145,7 +147,7 @@ TEST(Smoother, CombinesByInverseVarianceWhereBothPassesAgree) {
     ++checked;
   }
   EXPECT_EQ(checked, s.combined);
-  EXPECT_THROW((void)smooth_two_filter(pairs, config, omega, {}), std::invalid_argument);
+  EXPECT_THROW((void)smooth_two_filter(pairs, run.config, omega, {}), std::invalid_argument);
 }
 
 }  // namespace
