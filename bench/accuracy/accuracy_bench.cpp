@@ -32,6 +32,7 @@
 #include <utility>
 #include <vector>
 
+#include "../common/article_run.hpp"
 #include "omega/bessel.hpp"
 #include "omega/metrics.hpp"
 #include "omega/pipeline.hpp"
@@ -108,22 +109,12 @@ Series run_once(double rate_hz, double baseline_m, double release_deg, std::uint
   using namespace omega;
   auto pendulum = std::make_shared<sim::PendulumMotion>(sim::article_pendulum(release_deg));
   auto motion = std::make_shared<DelayedMotion>(pendulum, kHoldSeconds);
-  const sim::Rig rig = sim::article_rig(baseline_m);
-  const auto errors = sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), seed);
-  sim::PairGeneratorConfig gen_config;
-  gen_config.sample_rate_hz = rate_hz;
-  gen_config.noise_seed = seed;
-  const sim::PairGenerator generator(motion, rig, errors, gen_config);
-
-  PipelineConfig config;
-  config.sample_rate_hz = rate_hz;
-  config.baseline_m = rig.baseline();
-  config.sign_axis = Vec3::UnitY();
+  const sim::PairGenerator generator = bench::article_generator(
+      motion, baseline_m, sim::ErrorSigmas::residual_after_calibration(), rate_hz, seed);
+  const PipelineConfig config = bench::article_pipeline_config(generator);
   Pipeline pipeline(config);
-
-  BesselFilter reference_filter(
-      design_bessel_lowpass(config.filter_order, config.filter_cutoff_hz, rate_hz));
-  reference_filter.reset_steady(0.0);  // held at rest before the release
+  // Held at rest before the release.
+  BesselFilter reference_filter = bench::reference_filter(config, 0.0);
 
   const auto hold = static_cast<std::uint64_t>(std::llround(kHoldSeconds * rate_hz));
   const auto count = static_cast<std::uint64_t>(std::llround(kRunSeconds * rate_hz));

@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/article_run.hpp"
 #include "omega/bessel.hpp"
 #include "omega/pipeline.hpp"
 #include "omega/sim/imu_errors.hpp"
@@ -123,21 +124,12 @@ Tally run(const std::shared_ptr<const omega::sim::MotionProfile>& motion, double
           double rate_hz, std::uint64_t start, std::uint64_t count, const Options& options,
           std::uint64_t seed) {
   using namespace omega;
-  const sim::Rig rig = sim::article_rig(baseline_m);
-  const auto errors = sim::draw_rig_errors(error_set(options.errors), seed);
-  sim::PairGeneratorConfig gen_config;
-  gen_config.sample_rate_hz = rate_hz;
-  gen_config.noise_seed = seed;
-  const sim::PairGenerator generator(motion, rig, errors, gen_config);
-
-  PipelineConfig config;
-  config.sample_rate_hz = rate_hz;
-  config.baseline_m = rig.baseline();
-  config.sign_axis = Vec3::UnitY();
+  const sim::PairGenerator generator =
+      bench::article_generator(motion, baseline_m, error_set(options.errors), rate_hz, seed);
+  const PipelineConfig config = bench::article_pipeline_config(generator);
   Pipeline pipeline(config);
-  BesselFilter reference_filter(
-      design_bessel_lowpass(config.filter_order, config.filter_cutoff_hz, rate_hz));
-  reference_filter.reset_steady(motion->state(generator.time_of(0)).omega.y());
+  BesselFilter reference_filter =
+      bench::reference_filter(config, motion->state(generator.time_of(0)).omega.y());
 
   Tally t;
   bool converged_once = false;
