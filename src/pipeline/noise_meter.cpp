@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace omega {
 namespace {
@@ -13,13 +14,19 @@ constexpr double kMinSamples = 50.0;
 /// sd of white noise per unit mean |d2|: sqrt(pi / 2) / sqrt(6).
 const double kSigmaPerMeanAbs = std::sqrt(kPi / 2.0) / std::sqrt(6.0);
 
+std::string describe_bad_settings(double sigma, double rate, double window) {
+  return "noise meter: model sigma " + std::to_string(sigma) + " m/s^2, sample rate " +
+         std::to_string(rate) + " Hz and window " + std::to_string(window) +
+         " s must all be positive: give the accelerometer noise density and the pair rate "
+         "of the configuration";
+}
+
 }  // namespace
 
 NoiseMeter::NoiseMeter(double model_sigma_mps2, double sample_rate_hz, double window_s)
     : model_sigma_(model_sigma_mps2), window_samples_(window_s * sample_rate_hz) {
   if (!(model_sigma_mps2 > 0.0) || !(sample_rate_hz > 0.0) || !(window_s > 0.0)) {
-    throw std::invalid_argument(
-        "noise meter: the model sigma, the sample rate and the window must be positive");
+    throw std::invalid_argument(describe_bad_settings(model_sigma_mps2, sample_rate_hz, window_s));
   }
 }
 

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "omega/bessel.hpp"
 #include "omega/noise_meter.hpp"
@@ -262,6 +264,13 @@ TEST(NoiseMeter, MeasuresWhiteNoiseAndIgnoresSlowMotion) {
   meter.break_sequence();
   meter.add({Vec3(100.0, 0.0, 0.0), Vec3(100.0, 0.0, 0.0)});
   EXPECT_NEAR(meter.measured_sigma_mps2(), 0.08, 0.004);
+  // A setting that cannot be a noise level is refused, naming it.
+  try {
+    NoiseMeter bad(0.0, 400.0);
+    ADD_FAILURE() << "a zero model sigma was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("model sigma 0"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
