@@ -21,9 +21,12 @@
 // start transient of its own. Error sets (--errors): residual (the accuracy
 // bench's: 5 mg, 0.5 %, 0.3 deg, datasheet noise), noisy (twice the
 // datasheet noise density), drift (a bias drifting ~3 mg over the run),
-// large (residuals three times the bench's: 15 mg, 1.5 %, 0.9 deg).
+// large (a hurried calibration: 15 mg, 1 %, 1 deg). --model matched tells
+// the estimator the error set's figures, as the residual_* keys of
+// omegad.toml do; default leaves it its own (a good calibration's).
 // Usage: omega_restart_bench [--rate HZ]... [--phases N] [--seconds S]
-//                            [--errors residual|noisy|drift|large] [--seed S]
+//                            [--errors residual|noisy|drift|large]
+//                            [--model default|matched] [--seed S]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -56,6 +59,7 @@ struct Options {
   int phases = 40;
   double seconds = 8.0;
   std::string errors = "residual";
+  std::string model = "default";  ///< the estimator's error model: default or matched
   std::uint64_t seed = 1;
 };
 
@@ -126,7 +130,17 @@ Tally run(const std::shared_ptr<const omega::sim::MotionProfile>& motion, double
   using namespace omega;
   const sim::PairGenerator generator =
       bench::article_generator(motion, baseline_m, error_set(options.errors), rate_hz, seed);
-  const PipelineConfig config = bench::article_pipeline_config(generator);
+  PipelineConfig config = bench::article_pipeline_config(generator);
+  if (options.model == "matched") {
+    // The estimator told what calibration left, as omegad.toml's residual_*
+    // keys tell it: the error set's per-sensor figures.
+    const omega::sim::ErrorSigmas sigmas = error_set(options.errors);
+    set_residuals(
+        config.estimators.accel_errors,
+        CalibrationResiduals{.bias_mg = sigmas.accel.bias / kStandardGravity * 1e3,
+                             .scale_percent = sigmas.accel.scale * 1e2,
+                             .misalignment_deg = sigmas.accel.misalignment_rad * kRadToDeg});
+  }
   Pipeline pipeline(config);
   BesselFilter reference_filter =
       bench::reference_filter(config, motion->state(generator.time_of(0)).omega.y());
@@ -189,16 +203,25 @@ int main(int argc, char** argv) {
     } else if (std::strcmp(argv[i], "--errors") == 0 && has_value) {
       options.errors = argv[++i];
       (void)error_set(options.errors);
+    } else if (std::strcmp(argv[i], "--model") == 0 && has_value) {
+      options.model = argv[++i];
+      if (options.model != "default" && options.model != "matched") {
+        std::fprintf(stderr, "unknown model '%s': use default or matched\n", options.model.c_str());
+        return 2;
+      }
     } else if (std::strcmp(argv[i], "--seed") == 0 && has_value) {
       options.seed = std::strtoull(argv[++i], nullptr, 10);
     } else {
       std::fprintf(stderr,
                    "usage: %s [--rate HZ]... [--phases N] [--seconds S] "
-                   "[--errors residual|noisy|drift|large] [--seed S]\n"
+                   "[--errors residual|noisy|drift|large] [--model default|matched] [--seed S]\n"
                    "  --rate     pair rate; repeat for several (default 400 and 1000)\n"
                    "  --phases   start phases per pendulum cell (default 40)\n"
                    "  --seconds  run length after each start (default 8)\n"
                    "  --errors   sensor error set (default residual)\n"
+                   "  --model    the estimator's residual figures: its defaults (5 mg, 0.5 %%, 0.3 "
+                   "deg)\n             or matched to the error set, as omegad.toml's "
+                   "estimator.residual_* keys set them\n"
                    "  --seed     first error/noise seed (default 1); run i uses seed + i\n",
                    argv[0]);
       return 2;
@@ -209,11 +232,11 @@ int main(int argc, char** argv) {
   const auto started = std::chrono::steady_clock::now();
   std::printf(
       "Restart bench: the pipeline started mid-motion, %d start phases per pendulum cell, %.0f s "
-      "per run, error set '%s'.\n"
+      "per run, error set '%s', estimator model '%s'.\n"
       "wrong: converged samples with |err| > 5 sigma and > 2 deg/s (target 0); cov: converged "
       "|err| <= 2 sigma;\nt_conv: s from start to the first converged sample (p50, p99), never: "
       "runs not converged; unknown: samples flagged sign-unknown.\n\n",
-      options.phases, options.seconds, options.errors.c_str());
+      options.phases, options.seconds, options.errors.c_str(), options.model.c_str());
   std::printf("%-28s %5s %4s | %8s %6s %8s | %8s | %6s %6s %5s | %8s %5s\n", "cell", "rate", "runs",
               "conv", "wrong", "worst", "cov", "p50", "p99", "never", "unknown", "inc");
   long total_wrong = 0;

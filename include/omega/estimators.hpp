@@ -142,6 +142,16 @@ struct EstimatorInput {
   double accel_noise_scale = 1.0;
 };
 
+/// What each accelerometer keeps of its errors after calibration, 1 sigma
+/// per axis, in the units a calibration report gives. The defaults are what
+/// a good six-pose calibration leaves (docs/calibration.md); a hurried one
+/// leaves more, and an estimator told less is confidently wrong.
+struct CalibrationResiduals {
+  double bias_mg = 5.0;
+  double scale_percent = 0.5;
+  double misalignment_deg = 0.3;
+};
+
 /// Per-sensor accelerometer errors that remain after calibration, and the
 /// noise. The estimators turn them into the differential error of y.
 struct AccelErrorModel {
@@ -151,15 +161,22 @@ struct AccelErrorModel {
   /// half the sample rate: white, no aliasing. A larger value (a chip
   /// bandwidth above fs/2) folds more noise into each sample.
   double noise_bandwidth_hz = 0.0;
-  double bias_sigma_mps2 = 5e-3 * kStandardGravity;  ///< residual bias, 1 sigma
-  double scale_sigma = 0.005;                        ///< residual scale factor, 1 sigma
-  double misalignment_sigma_rad = 0.3 * kDegToRad;   ///< residual misalignment, 1 sigma
+  double bias_sigma_mps2 = CalibrationResiduals{}.bias_mg * 1e-3 * kStandardGravity;
+  double scale_sigma = CalibrationResiduals{}.scale_percent * 1e-2;
+  double misalignment_sigma_rad = CalibrationResiduals{}.misalignment_deg * kDegToRad;
   /// Random walk of each sensor's bias, (m/s^2)/sqrt(s): how fast "slowly
   /// varying" is. Also sets how quickly a bias step is absorbed.
   double bias_drift_mps2_rts = 1e-3;
   /// Random walk of scale and misalignment, 1/sqrt(s).
   double scale_drift_rts = 2e-5;
 };
+
+/// The model's residual figures set from a calibration's.
+inline void set_residuals(AccelErrorModel& model, const CalibrationResiduals& r) noexcept {
+  model.bias_sigma_mps2 = r.bias_mg * 1e-3 * kStandardGravity;
+  model.scale_sigma = r.scale_percent * 1e-2;
+  model.misalignment_sigma_rad = r.misalignment_deg * kDegToRad;
+}
 
 /// What every estimator is told about its inputs.
 struct EstimatorContext {

@@ -22,6 +22,7 @@
 #include <sstream>
 #include <thread>
 
+#include "omega/estimators.hpp"
 #include "omega/units.hpp"
 #include "omegactl/connection.hpp"
 
@@ -198,6 +199,21 @@ std::string_view to_string(Verdict verdict) {
   return "?";
 }
 
+namespace {
+
+/// Beyond what the estimator assumes by default, the user is told the key
+/// that makes its sigma honest about this fit.
+std::string residual_advice(double residual_g) {
+  const double residual_mg = std::ceil(residual_g * 1e3);
+  if (residual_mg <= CalibrationResiduals{}.bias_mg) return {};
+  return fmt::format(
+      ", or tell the estimator what is left: estimator.residual_bias_mg = {:.0f} in omegad.toml "
+      "(docs/configuration.md)",
+      residual_mg);
+}
+
+}  // namespace
+
 Judgement judge_fit(Procedure procedure, const FitReport& report, std::size_t poses) {
   const double residual_g = report.rms_residual / kG;
   std::size_t worst = 0;
@@ -229,8 +245,9 @@ Judgement judge_fit(Procedure procedure, const FitReport& report, std::size_t po
   if (residual_g > kGoodResidualG) {
     return {Verdict::kMarginal,
             fmt::format("RMS residual {:.1f} mg is over {:.0f} mg (worst: pose {}); usable, but "
-                        "redo the worst pose for a better fit",
-                        residual_g * 1e3, kGoodResidualG * 1e3, worst + 1)};
+                        "redo the worst pose for a better fit{}",
+                        residual_g * 1e3, kGoodResidualG * 1e3, worst + 1,
+                        residual_advice(residual_g))};
   }
   if (procedure != Procedure::kInPlane && report.condition_number > kGoodCondition) {
     return {Verdict::kMarginal,

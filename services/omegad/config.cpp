@@ -353,6 +353,12 @@ void read_estimator(const toml::table* t, EstimatorConfig& c, Errors& e) {
             {"tangential", EstimatorKind::kTangential}});
   r.vec3("baseline_m", c.baseline_m, " metres, d = p2 - p1 in sensor 1's axes");
   r.vec3("sign_axis", c.sign_axis, ", a direction perpendicular to baseline_m");
+  r.number("residual_bias_mg", c.residuals.bias_mg, 0.0, 200.0,
+           " mg, each accelerometer's bias left after calibration (1 sigma per axis)", true);
+  r.number("residual_scale_percent", c.residuals.scale_percent, 0.0, 20.0,
+           " %, each accelerometer's scale error left after calibration", true);
+  r.number("residual_misalignment_deg", c.residuals.misalignment_deg, 0.0, 20.0,
+           " degrees, each accelerometer's axis error left after calibration", true);
 }
 
 void read_calibration(const toml::table* t, CalibrationFileConfig& c, Errors& e) {

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "omega/estimators.hpp"
 #include "omega/types.hpp"
 #include "omega/units.hpp"
 
@@ -82,6 +83,8 @@ struct EstimatorConfig {
   Vec3 baseline_m = Vec3(0.533, 0.0, 0.0);
   /// omega is reported signed about this body axis (unit vector, perpendicular to d).
   Vec3 sign_axis = Vec3::UnitY();
+  /// The residual_* keys: the estimators' error model, and so their sigma.
+  CalibrationResiduals residuals;
 };
 
 struct CalibrationFileConfig {

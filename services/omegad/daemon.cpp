@@ -197,6 +197,7 @@ bool Daemon::start_up() {
   pipeline.sign_axis = config_.estimator.sign_axis;
   pipeline.calibration = calibration;
   pipeline.estimators.accel_errors.noise_bandwidth_hz = accel_noise_bandwidth_hz(config_.sensors);
+  set_residuals(pipeline.estimators.accel_errors, config_.estimator.residuals);
   try {
     sampler_ = std::make_unique<Sampler>(config_, *rig_, pipeline, *publisher_);
   } catch (const std::invalid_argument& error) {
@@ -527,6 +528,10 @@ ordered_json Daemon::status_json() const {
     estimator["sign_unknown"] = (latest.flags & kFlagSignUnknown) != 0;
   }
   estimator["inconsistencies"] = sampler_->inconsistencies();
+  const CalibrationResiduals& residuals = config_.estimator.residuals;
+  estimator["residuals"] = {{"bias_mg", residuals.bias_mg},
+                            {"scale_percent", residuals.scale_percent},
+                            {"misalignment_deg", residuals.misalignment_deg}};
   s["estimator"] = estimator;
   ordered_json calibration = {{"file", calibration_.file}, {"applied", calibration_.applied}};
   if (calibration_.applied) {

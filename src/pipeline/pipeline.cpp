@@ -78,6 +78,14 @@ void check_config(const PipelineConfig& c) {
     throw std::invalid_argument("max_gap_s = " + std::to_string(c.max_gap_s) +
                                 " must be a positive, finite time in s (e.g. 0.25)");
   }
+  const AccelErrorModel& e = c.estimators.accel_errors;
+  for (const double sigma : {e.bias_sigma_mps2, e.scale_sigma, e.misalignment_sigma_rad}) {
+    if (!(sigma > 0.0) || !std::isfinite(sigma)) {
+      throw std::invalid_argument(
+          "the calibration residuals (bias, scale, misalignment) must be positive and finite: "
+          "give what the calibration left, e.g. 5 mg, 0.5 %, 0.3 degrees");
+    }
+  }
   const std::string calibration = validate_calibration(c.calibration);
   if (!calibration.empty()) throw std::invalid_argument(calibration);
 }

@@ -6,9 +6,11 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "omega/bessel.hpp"
 #include "omega/noise_meter.hpp"
@@ -28,6 +30,7 @@ struct RestartRun {
   long inconsistent = 0;
   double first_converged_s = -1.0;
   double sum_sq = 0.0;  ///< squared error of the converged samples
+  long within_2sigma = 0;
 };
 
 constexpr double kTwoDegPerS = 2.0 * kDegToRad;
@@ -37,13 +40,16 @@ constexpr double kTwoDegPerS = 2.0 * kDegToRad;
 /// pair 0 (so it has no start transient of its own).
 RestartRun run_from(const std::shared_ptr<const sim::MotionProfile>& motion,
                     const sim::ErrorSigmas& sigmas, double rate_hz, std::uint64_t start,
-                    std::uint64_t count, std::uint64_t seed) {
+                    std::uint64_t count, std::uint64_t seed,
+                    const CalibrationResiduals& told = CalibrationResiduals{}) {
   sim::PairGeneratorConfig gen_config;
   gen_config.sample_rate_hz = rate_hz;
   gen_config.noise_seed = seed;
   const sim::PairGenerator gen(motion, sim::article_rig(0.533), sim::draw_rig_errors(sigmas, seed),
                                gen_config);
-  Pipeline p(testing::config_for(gen));
+  PipelineConfig config = testing::config_for(gen);
+  set_residuals(config.estimators.accel_errors, told);
+  Pipeline p(config);
   BesselFilter reference(
       design_bessel_lowpass(p.config().filter_order, p.config().filter_cutoff_hz, rate_hz));
   reference.reset_steady(motion->state(gen.time_of(0)).omega.y());
@@ -62,6 +68,7 @@ RestartRun run_from(const std::shared_ptr<const sim::MotionProfile>& motion,
     ++run.converged;
     const double error = std::abs(e.omega - r);
     run.sum_sq += error * error;
+    if (error <= 2.0 * e.sigma) ++run.within_2sigma;
     if (error > 5.0 * e.sigma && error > kTwoDegPerS) ++run.confidently_wrong;
   }
   return run;
@@ -96,6 +103,53 @@ TEST(FusedRestart, StartedMidSwingIsNeverConfidentlyWrong) {
   }
   // Most starts meet the arm at speed, and say first that the sign is unknown.
   EXPECT_GE(started_moving, 8);
+}
+
+// A hurried calibration leaves three times the residuals the estimator
+// assumes by default. Told so (omegad.toml's estimator.residual_* keys), the
+// restarted estimate is honest again: nothing confidently wrong, and its
+// 2 sigma covers what it should; left with its defaults, its sigma covers
+// far less (about 78 % here).
+TEST(FusedRestart, ToldWhatAHurriedCalibrationLeftItsSigmaIsHonestAgain) {
+  constexpr double kRate = 400.0;
+  constexpr double kPeriod = 2.5526;
+  sim::ErrorSigmas hurried = sim::ErrorSigmas::residual_after_calibration();
+  hurried.accel.bias = 15e-3 * kStandardGravity;
+  hurried.accel.scale = 0.01;
+  hurried.accel.misalignment_rad = 1.0 * kDegToRad;
+  hurried.accel.nonorthogonality_rad = 1.0 * kDegToRad;
+  const CalibrationResiduals told{.bias_mg = 15.0, .scale_percent = 1.0, .misalignment_deg = 1.0};
+  const auto motion = swing(30.0);
+  RestartRun with_defaults;
+  RestartRun with_residuals;
+  for (int phase = 0; phase < 12; ++phase) {
+    const double t0 = 2.0 + kPeriod * phase / 12.0;
+    const auto start = static_cast<std::uint64_t>(t0 * kRate);
+    const auto count = static_cast<std::uint64_t>(6.0 * kRate);
+    const RestartRun d = run_from(motion, hurried, kRate, start, count, 21 + phase);
+    const RestartRun r = run_from(motion, hurried, kRate, start, count, 21 + phase, told);
+    SCOPED_TRACE(::testing::Message() << "start at t = " << t0 << " s");
+    EXPECT_EQ(r.confidently_wrong, 0);
+    EXPECT_EQ(r.converged_with_unknown_sign, 0);
+    EXPECT_GT(r.converged, 0);
+    for (auto [sum, one] : {std::pair{&with_defaults, &d}, std::pair{&with_residuals, &r}}) {
+      sum->converged += one->converged;
+      sum->within_2sigma += one->within_2sigma;
+      sum->confidently_wrong += one->confidently_wrong;
+    }
+  }
+  const auto coverage = [](const RestartRun& run) {
+    return static_cast<double>(run.within_2sigma) / static_cast<double>(run.converged);
+  };
+  EXPECT_GT(coverage(with_residuals), 0.90);
+  EXPECT_LT(coverage(with_residuals), 0.995);
+  // The defaults claim too much on this rig: the key is what makes it honest.
+  EXPECT_LT(coverage(with_defaults), 0.88);
+  std::printf(
+      "hurried calibration, 12 restarts: 2 sigma covers %.1f %% told, %.1f %% not; "
+      "confidently wrong %ld told, %ld not\n",
+      100.0 * coverage(with_residuals), 100.0 * coverage(with_defaults),
+      with_residuals.confidently_wrong, with_defaults.confidently_wrong);
 }
 
 // A steady spin about a fixed axis: |omega| is measured, its sign never is.

@@ -35,6 +35,9 @@ TEST(Config, EmptyFileGivesTheDocumentedDefaults) {
   EXPECT_EQ(c.filter.order, 4);
   EXPECT_DOUBLE_EQ(c.filter.cutoff_hz, 10.0);
   EXPECT_EQ(c.estimator.kind, EstimatorKind::kFused);
+  EXPECT_DOUBLE_EQ(c.estimator.residuals.bias_mg, 5.0);
+  EXPECT_DOUBLE_EQ(c.estimator.residuals.scale_percent, 0.5);
+  EXPECT_DOUBLE_EQ(c.estimator.residuals.misalignment_deg, 0.3);
   EXPECT_EQ(c.server.socket, "/run/omegad/omegad.sock");
   EXPECT_EQ(c.server.socket_mode, 0660u);
   EXPECT_EQ(c.server.max_clients, 32);
@@ -73,6 +76,9 @@ max_rate_hz = 250
 [estimator]
 baseline_m = [0.0, 0.0, 0.25]
 sign_axis = [2.0, 0.0, 0.0]
+residual_bias_mg = 15
+residual_scale_percent = 1.0
+residual_misalignment_deg = 1.25
 [server]
 socket_mode = 0o640
 queue_kib = 64
@@ -88,6 +94,9 @@ queue_kib = 64
   EXPECT_EQ(c.output.max_rate_hz, 250);
   EXPECT_DOUBLE_EQ(c.estimator.baseline_m.z(), 0.25);
   EXPECT_DOUBLE_EQ(c.estimator.sign_axis.x(), 1.0) << "the sign axis is normalised";
+  EXPECT_DOUBLE_EQ(c.estimator.residuals.bias_mg, 15.0);
+  EXPECT_DOUBLE_EQ(c.estimator.residuals.scale_percent, 1.0);
+  EXPECT_DOUBLE_EQ(c.estimator.residuals.misalignment_deg, 1.25);
   EXPECT_EQ(c.server.socket_mode, 0640u);
   EXPECT_EQ(c.server.queue_kib, 64);
 }
@@ -109,6 +118,14 @@ TEST(Config, OutOfRangeNamesValueAndAllowedRange) {
   const std::string error = only_error(parse_config("[filter]\norder = 12\n", "f.toml"));
   EXPECT_THAT(error, HasSubstr("f.toml:2:9: filter.order: 12 given (an integer); allowed: an "
                                "integer 1..8 (Bessel order)"));
+}
+
+TEST(Config, AResidualOfZeroIsRefusedWithWhatItMeans) {
+  const std::string error =
+      only_error(parse_config("[estimator]\nresidual_bias_mg = 0\n", "r.toml"));
+  EXPECT_THAT(error, HasSubstr("r.toml:2:20: estimator.residual_bias_mg: 0 given"));
+  EXPECT_THAT(error, HasSubstr("allowed: a number > 0 and <= 200 mg, each accelerometer's bias "
+                               "left after calibration"));
 }
 
 TEST(Config, WrongTypeNamesTheTypeGiven) {
