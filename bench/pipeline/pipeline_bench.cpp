@@ -57,7 +57,7 @@ service::PublishedSample typical_sample() {
   s.read_done_ns = {s.t_mono_ns + 1'200'000, s.t_mono_ns + 1'650'000};
   s.counts = {
       {{-1031, 10, 8152, -2340, 10, 5981, -19, 0}, {-1288, 20, 8060, -2510, 19, 5978, 10, 0}}};
-  s.flags = service::kFlagSynced | service::kFlagCalibrated | service::kFlagConverged;
+  s.flags = kFlagSynced | kFlagCalibrated | kFlagConverged;
   s.raw_valid = true;
   return s;
 }

@@ -14,6 +14,7 @@
 #include "omegad/config.hpp"
 #include "omegad/recorder.hpp"
 #include "omegad/rig.hpp"
+#include "published/published.hpp"
 #include "recording/writer.hpp"
 
 namespace omega::ctl {
@@ -100,17 +101,11 @@ recording::RecordedPair pair_from(const json& m, const recording::RecordingHeade
   SamplePair& p = row.pair;
   p.seq = m.at("seq").get<std::uint64_t>();
   p.tick_ns = m.at("t_mono_ns").get<MonoNs>();
-  std::uint32_t flags = 0;
+  std::uint32_t published = 0;
   for (const auto& flag : m.value("flags", json::array())) {
-    const std::string name = flag.get<std::string>();
-    if (name == "synced") flags |= kPairHardwareSync;
-    if (name == "misaligned")
-      flags |= kPairTagMismatch | (hardware_synchronous ? kPairHardwareSync : 0u);
-    if (name == "missed_tick") flags |= kPairAfterMissedTick;
-    if (name == "overrun") flags |= kPairOverrun;
-    if (name == "recovered") flags |= kPairSensorRecovered;
-    if (name == "irregular_tick") flags |= kPairIrregularTick;
+    if (const auto bit = published_flag_named(flag.get<std::string>())) published |= *bit;
   }
+  const std::uint32_t flags = pair_flags_of(published, hardware_synchronous);
   const auto raw = m.find("raw");
   if (raw == m.end()) {
     // The daemon sends no raw pair when a read failed: the pipeline held.

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "omega/types.hpp"
+#include "published/published.hpp"
 
 namespace omega::ctl {
 namespace {
@@ -122,12 +123,11 @@ std::string format_status(const json& s) {
 }
 
 std::string fault_flags(const json& omega) {
-  static constexpr const char* kFaults[] = {"fault",     "misaligned", "missed_tick",   "overrun",
-                                            "saturated", "recovered",  "irregular_tick"};
   std::string out;
   for (const json& flag : omega.value("flags", json::array())) {
     const std::string name = flag.get<std::string>();
-    if (std::find(std::begin(kFaults), std::end(kFaults), name) == std::end(kFaults)) continue;
+    const auto bit = published_flag_named(name);
+    if (!bit || (*bit & kFaultFlags) == 0) continue;
     if (!out.empty()) out += ' ';
     out += name;
   }

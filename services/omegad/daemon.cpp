@@ -15,6 +15,7 @@
 #include "omega/pipeline.hpp"
 #include "omegad/listen_socket.hpp"
 #include "omegad/logging.hpp"
+#include "omegad/pipeline_settings.hpp"
 #include "omegad/protocol.hpp"
 #include "omegad/publisher.hpp"
 #include "omegad/recorder.hpp"
@@ -189,15 +190,7 @@ bool Daemon::start_up() {
       static_cast<double>(plan_.timing.read_delay_ns) / 1e3,
       static_cast<double>(plan_.timing.strobe_width_ns) / 1e3, plan_.timing.max_pair_rate_hz);
 
-  PipelineConfig pipeline;
-  pipeline.sample_rate_hz = config_.sampling.rate_hz;
-  pipeline.filter_order = config_.filter.order;
-  pipeline.filter_cutoff_hz = config_.filter.cutoff_hz;
-  pipeline.baseline_m = config_.estimator.baseline_m;
-  pipeline.sign_axis = config_.estimator.sign_axis;
-  pipeline.calibration = calibration;
-  pipeline.estimators.accel_errors.noise_bandwidth_hz = accel_noise_bandwidth_hz(config_.sensors);
-  set_residuals(pipeline.estimators.accel_errors, config_.estimator.residuals);
+  const PipelineConfig pipeline = daemon_pipeline_config(config_, calibration);
   try {
     sampler_ = std::make_unique<Sampler>(config_, *rig_, pipeline, *publisher_);
   } catch (const std::invalid_argument& error) {

@@ -118,35 +118,14 @@ RequestParse parse_request(std::string_view line, double max_rate_hz) {
   return fail(fmt::format("unknown cmd {}; cmd is one of: {}", quoted(json(cmd)), kCommands));
 }
 
-std::string_view flag_name(SampleFlag flag) noexcept {
-  switch (flag) {
-    case kFlagSynced: return "synced";
-    case kFlagCalibrated: return "calibrated";
-    case kFlagSaturated: return "saturated";
-    case kFlagConverged: return "converged";
-    case kFlagGated: return "gated";
-    case kFlagFault: return "fault";
-    case kFlagMisaligned: return "misaligned";
-    case kFlagMissedTick: return "missed_tick";
-    case kFlagOverrun: return "overrun";
-    case kFlagRecovered: return "recovered";
-    case kFlagSimulated: return "simulated";
-    case kFlagIrregularTick: return "irregular_tick";
-    case kFlagSignUnknown: return "sign_unknown";
-    case kFlagInconsistent: return "inconsistent";
-  }
-  return "unknown";
-}
-
 void append_flags(fmt::memory_buffer& out, std::uint32_t flags) {
   out.push_back('[');
   bool first = true;
-  for (int bit = 0; bit < kSampleFlagCount; ++bit) {
-    const auto flag = static_cast<SampleFlag>(1u << bit);
-    if ((flags & flag) == 0) continue;
+  for (int bit = 0; bit < kPublishedFlagCount; ++bit) {
+    if ((flags & (1u << bit)) == 0) continue;
     if (!first) out.push_back(',');
     first = false;
-    fmt::format_to(std::back_inserter(out), "\"{}\"", flag_name(flag));
+    fmt::format_to(std::back_inserter(out), "\"{}\"", published_flag_name(bit));
   }
   out.push_back(']');
 }

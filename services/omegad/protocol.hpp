@@ -44,7 +44,6 @@ RequestParse parse_request(std::string_view line, double max_rate_hz);
 
 /// Writes the flag names of `flags` as a JSON array, e.g. ["synced","converged"].
 void append_flags(fmt::memory_buffer& out, std::uint32_t flags);
-std::string_view flag_name(SampleFlag flag) noexcept;
 
 /// UTC ISO 8601 with milliseconds, e.g. 2024-05-01T12:34:56.789Z.
 void append_utc_time(fmt::memory_buffer& out, std::int64_t realtime_ns);

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "omegad/pipeline_settings.hpp"
 #include "omegad/protocol.hpp"
 #include "omegad/rig.hpp"
 
@@ -38,20 +39,15 @@ recording::RecordingHeader recording_header(const Config& config,
   h.created_utc = recording::current_utc();
   h.source = std::move(source);
   h.simulated = config.sensors.source == SensorSource::kSimulated;
-  h.sample_rate_hz = config.sampling.rate_hz;
   h.accel_range = config.sensors.accel_range;
   h.gyro_range = config.sensors.gyro_range;
-  h.filter_order = config.filter.order;
-  h.filter_cutoff_hz = config.filter.cutoff_hz;
   h.estimator_kind = std::string(to_string(config.estimator.kind));
-  h.baseline_m = config.estimator.baseline_m;
-  h.sign_axis = config.estimator.sign_axis;
-  h.accel_noise_bandwidth_hz = accel_noise_bandwidth_hz(config.sensors);
+  recording::set_pipeline(h,
+                          daemon_pipeline_config(config, set != nullptr ? *set : CalibrationSet{}));
   h.reference = reference;
   if (h.simulated) h.extra["simulation"] = simulation_status(config.simulation).dump();
   h.calibration_applied = set != nullptr;
   if (set != nullptr) {
-    h.calibration = *set;
     h.calibration_file = identity.file;
     h.calibration_method = identity.method;
     h.calibration_created_utc = identity.created_utc;

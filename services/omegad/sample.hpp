@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "omega/types.hpp"
+#include "published/published.hpp"
 
 namespace omega::service {
 
@@ -18,32 +19,6 @@ inline constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 [[nodiscard]] inline bool present(double value) noexcept {
   return std::isfinite(value);
 }
-
-/// The protocol's flags, one bit each; their names are in protocol.cpp.
-enum SampleFlag : std::uint32_t {
-  kFlagSynced = 1u << 0,      ///< both chips strobed by one hardware trigger, tags agree
-  kFlagCalibrated = 1u << 1,  ///< a calibration file is applied
-  kFlagSaturated = 1u << 2,   ///< an input channel sat at its full-scale limit
-  kFlagConverged = 1u << 3,   ///< the selected estimator has converged
-  kFlagGated = 1u << 4,       ///< centripetal under its zero gate: omega_c omitted
-  kFlagFault = 1u << 5,       ///< a sensor read failed: estimate held, values omitted
-  kFlagMisaligned = 1u << 6,  ///< the two FSYNC tags disagree
-  kFlagMissedTick = 1u << 7,  ///< one or more ticks were lost before this pair
-  kFlagOverrun = 1u << 8,     ///< the reads did not finish before the next tick
-  kFlagRecovered = 1u << 9,   ///< first pair after a sensor was reset and reconfigured
-  kFlagSimulated = 1u << 10,  ///< the sensors are simulated
-  /// The tick came more than a quarter period off its expected spacing (a
-  /// trigger that jitters); the estimate is made, from unevenly spaced samples.
-  kFlagIrregularTick = 1u << 11,
-  /// The rate's magnitude is measured, its sign not yet observable (a steady
-  /// spin, a start near the peak of a swing): omega is +|omega|.
-  kFlagSignUnknown = 1u << 12,
-  /// The estimate disagreed with the measurements beyond chance; the
-  /// estimator restarted its acquisition (counted in status).
-  kFlagInconsistent = 1u << 13,
-};
-
-inline constexpr int kSampleFlagCount = 14;
 
 struct PublishedSample {
   std::uint64_t seq = 0;
@@ -66,7 +41,7 @@ struct PublishedSample {
   double truth_alpha = kMissing;
   /// The simulator's rate when the pair's samples were taken: a recording's ref_omega.
   double truth_sample_omega = kMissing;
-  std::uint32_t flags = 0;  ///< SampleFlag bits
+  std::uint32_t flags = 0;  ///< PublishedFlag bits (published/published.hpp)
   /// The pair's own PairFlag bits and the calibration it was estimated with
   /// (CalibrationUpdate::generation, 0 at start-up): what the Recorder needs
   /// to write the pair exactly as the pipeline saw it.

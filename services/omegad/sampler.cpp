@@ -14,19 +14,6 @@ namespace {
 /// default 50 us timer slack would be added to every one of them.
 constexpr unsigned long kTimerSlackNs = 1'000;
 
-const Estimate& selected(const PipelineOutput& out, EstimatorKind kind) {
-  switch (kind) {
-    case EstimatorKind::kFused: return out.fused;
-    case EstimatorKind::kCentripetal: return out.centripetal;
-    case EstimatorKind::kTangential: return out.tangential;
-  }
-  return out.fused;
-}
-
-double finite_or_missing(double value) {
-  return std::isfinite(value) ? value : kMissing;
-}
-
 std::array<double, 3> to_array(const Vec3& v) {
   return {v.x(), v.y(), v.z()};
 }
@@ -114,28 +101,21 @@ void Sampler::run() {
 }
 
 void Sampler::publish(const PipelineOutput& out, const SamplePair& pair) {
-  const Estimate& estimate = selected(out, config_.estimator.kind);
-  const bool held =
-      (out.pipeline_flags & kPipelineHeld) != 0 || (estimate.flags & kEstInvalidInput) != 0;
+  const PublishedValues v = published_values(out, pair.flags,
+                                             {.estimator_kind = to_string(config_.estimator.kind),
+                                              .calibrated = calibrated_,
+                                              .simulated = rig_.simulated()});
   PublishedSample s;
-  s.seq = out.seq;
-  s.t_mono_ns = out.t_ns;
-  if (!held) {
-    s.omega = finite_or_missing(estimate.omega);
-    if (estimate.sigma > 0.0) s.sigma = finite_or_missing(estimate.sigma);
-    // The centripetal estimate under its zero gate is a forced 0, not a measurement.
-    if ((out.centripetal.flags & (kEstGated | kEstInvalidInput)) == 0) {
-      s.omega_c = finite_or_missing(out.centripetal.omega);
-    }
-    if ((out.tangential.flags & kEstInvalidInput) == 0) {
-      s.omega_t = finite_or_missing(out.tangential.omega);
-    }
-    // The centripetal method has no alpha of its own: the tangential one does.
-    const Estimate& for_alpha =
-        config_.estimator.kind == EstimatorKind::kCentripetal ? out.tangential : estimate;
-    s.alpha = finite_or_missing(for_alpha.alpha);
-    for (std::size_t i = 0; i < 2; ++i) s.gyro[i] = to_array(out.gyro_radps[i]);
-  }
+  s.seq = v.seq;
+  s.t_mono_ns = v.t_mono_ns;
+  s.omega = v.omega;
+  s.sigma = v.sigma;
+  s.omega_c = v.omega_c;
+  s.omega_t = v.omega_t;
+  s.alpha = v.alpha;
+  for (std::size_t i = 0; i < 2; ++i) s.gyro[i] = to_array(v.gyro[i]);
+  s.flags = v.flags;
+  if ((v.flags & kFlagInconsistent) != 0) inconsistencies_.fetch_add(1, std::memory_order_relaxed);
   s.raw_valid = (pair.flags & kPairSensorFault) == 0;
   for (std::size_t i = 0; i < 2; ++i) {
     s.raw_accel[i] = to_array(pair.imu[i].accel_mps2);
@@ -158,37 +138,13 @@ void Sampler::publish(const PipelineOutput& out, const SamplePair& pair) {
   s.pair_flags = pair.flags;
   s.calibration_generation = static_cast<std::uint32_t>(generation_);
 
-  std::uint32_t flags = 0;
-  const std::uint32_t pf = pair.flags;
-  if ((pf & kPairHardwareSync) != 0 && (pf & kPairTagMismatch) == 0) flags |= kFlagSynced;
-  if (calibrated_) flags |= kFlagCalibrated;
-  if ((estimate.flags & kEstSaturatedInput) != 0 ||
-      (out.pipeline_flags & kPipelineGyroSaturated) != 0) {
-    flags |= kFlagSaturated;
-  }
-  if ((estimate.flags & kEstNotConverged) == 0 && !held) flags |= kFlagConverged;
-  if ((out.centripetal.flags & kEstGated) != 0) flags |= kFlagGated;
-  if ((pf & kPairSensorFault) != 0 || held) flags |= kFlagFault;
-  if ((pf & kPairTagMismatch) != 0) flags |= kFlagMisaligned;
-  if ((pf & kPairAfterMissedTick) != 0) flags |= kFlagMissedTick;
-  if ((pf & kPairOverrun) != 0) flags |= kFlagOverrun;
-  if ((pf & kPairSensorRecovered) != 0) flags |= kFlagRecovered;
-  if ((pf & kPairIrregularTick) != 0) flags |= kFlagIrregularTick;
-  if (rig_.simulated()) flags |= kFlagSimulated;
-  if ((estimate.flags & kEstSignUnknown) != 0 && !held) flags |= kFlagSignUnknown;
-  if ((estimate.flags & kEstInconsistent) != 0) {
-    flags |= kFlagInconsistent;
-    inconsistencies_.fetch_add(1, std::memory_order_relaxed);
-  }
-  s.flags = flags;
-
   publisher_.push(s);
   if (wake_fd_ >= 0) {
     const std::uint64_t one = 1;
     // EFD_NONBLOCK: never waits; it could fail only at a count of 2^64 - 2.
     [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);
   }
-  if (!held) valid_pairs_.fetch_add(1, std::memory_order_release);
+  if (!v.held) valid_pairs_.fetch_add(1, std::memory_order_release);
 }
 
 void Sampler::take_snapshot(MonoNs now) noexcept {

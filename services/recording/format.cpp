@@ -144,6 +144,9 @@ std::string format_header(const RecordingHeader& h) {
   vec("baseline_m", h.baseline_m);
   vec("sign_axis", h.sign_axis);
   line("accel_noise_bandwidth_hz", h.accel_noise_bandwidth_hz);
+  line("accel_bias_sigma_mps2", h.accel_bias_sigma_mps2);
+  line("accel_scale_sigma", h.accel_scale_sigma);
+  line("accel_misalignment_sigma_rad", h.accel_misalignment_sigma_rad);
   line("max_gap_s", h.max_gap_s);
   line("hold_on_tag_mismatch", h.hold_on_tag_mismatch);
   line("calibration_applied", h.calibration_applied);
@@ -203,15 +206,28 @@ PipelineConfig pipeline_config(const RecordingHeader& h) {
   if (h.accel_noise_bandwidth_hz > 0.0) {
     config.estimators.accel_errors.noise_bandwidth_hz = h.accel_noise_bandwidth_hz;
   }
+  config.estimators.accel_errors.bias_sigma_mps2 = h.accel_bias_sigma_mps2;
+  config.estimators.accel_errors.scale_sigma = h.accel_scale_sigma;
+  config.estimators.accel_errors.misalignment_sigma_rad = h.accel_misalignment_sigma_rad;
   config.max_gap_s = h.max_gap_s;
   config.hold_on_tag_mismatch = h.hold_on_tag_mismatch;
   return config;
 }
 
-const Estimate& selected_estimate(const PipelineOutput& out, std::string_view kind) {
-  if (kind == "centripetal") return out.centripetal;
-  if (kind == "tangential") return out.tangential;
-  return out.fused;
+void set_pipeline(RecordingHeader& h, const PipelineConfig& config) {
+  h.sample_rate_hz = config.sample_rate_hz;
+  h.filter_order = config.filter_order;
+  h.filter_cutoff_hz = config.filter_cutoff_hz;
+  h.baseline_m = config.baseline_m;
+  h.sign_axis = config.sign_axis;
+  const AccelErrorModel& e = config.estimators.accel_errors;
+  h.accel_noise_bandwidth_hz = e.noise_bandwidth_hz;
+  h.accel_bias_sigma_mps2 = e.bias_sigma_mps2;
+  h.accel_scale_sigma = e.scale_sigma;
+  h.accel_misalignment_sigma_rad = e.misalignment_sigma_rad;
+  h.max_gap_s = config.max_gap_s;
+  h.hold_on_tag_mismatch = config.hold_on_tag_mismatch;
+  h.calibration = config.calibration;
 }
 
 void parse_header_line(std::string_view line, RecordingHeader& h, const std::string& where) {
@@ -258,6 +274,12 @@ void parse_header_line(std::string_view line, RecordingHeader& h, const std::str
     h.sign_axis = parse_vec3(value, where, key);
   } else if (key == "accel_noise_bandwidth_hz") {
     number(h.accel_noise_bandwidth_hz);
+  } else if (key == "accel_bias_sigma_mps2") {
+    number(h.accel_bias_sigma_mps2);
+  } else if (key == "accel_scale_sigma") {
+    number(h.accel_scale_sigma);
+  } else if (key == "accel_misalignment_sigma_rad") {
+    number(h.accel_misalignment_sigma_rad);
   } else if (key == "max_gap_s") {
     number(h.max_gap_s);
   } else if (key == "hold_on_tag_mismatch") {

@@ -53,6 +53,12 @@ struct RecordingHeader {
   Vec3 baseline_m = Vec3::Zero();
   Vec3 sign_axis = Vec3::UnitY();
   double accel_noise_bandwidth_hz = 0.0;  ///< the estimators' noise model; 0: their default
+  /// The estimators' error model (AccelErrorModel's residuals, SI, as the
+  /// pipeline had them); a recording without these keys was made with the
+  /// defaults.
+  double accel_bias_sigma_mps2 = AccelErrorModel{}.bias_sigma_mps2;
+  double accel_scale_sigma = AccelErrorModel{}.scale_sigma;
+  double accel_misalignment_sigma_rad = AccelErrorModel{}.misalignment_sigma_rad;
   double max_gap_s = 0.25;
   bool hold_on_tag_mismatch = true;
   // The calibration in effect when the recording started.
@@ -85,9 +91,10 @@ void append_row(std::string& out, const RecordedPair& row, bool with_reference);
 /// The settings of the pipeline that made (or will replay) this recording.
 /// Throws omega::recording::RecordingError when the header cannot make one.
 [[nodiscard]] PipelineConfig pipeline_config(const RecordingHeader& header);
-
-/// Which estimate the header's estimator_kind selects.
-[[nodiscard]] const Estimate& selected_estimate(const PipelineOutput& out, std::string_view kind);
+/// The header's pipeline settings (rate, filter, frame, noise and error
+/// model, gap and tag rules, calibration) from `config`: the inverse of
+/// pipeline_config(), so a replay runs the pipeline the writer ran.
+void set_pipeline(RecordingHeader& header, const PipelineConfig& config);
 
 /// Parsing, for the reader (exposed for tests). `line` excludes the newline.
 /// Both throw RecordingError naming `where` (e.g. "run.csv:12").

@@ -11,70 +11,12 @@
 namespace omega::recording {
 namespace {
 
-constexpr std::array<std::string_view, kPublishedFlagCount> kFlagNames = {
-    "synced",    "calibrated",     "saturated",    "converged",   "gated",
-    "fault",     "misaligned",     "missed_tick",  "overrun",     "recovered",
-    "simulated", "irregular_tick", "sign_unknown", "inconsistent"};
-
-double finite_or_nan(double value) {
-  return std::isfinite(value) ? value : std::numeric_limits<double>::quiet_NaN();
-}
-
 void append_value(std::string& out, double value) {
   out.push_back(',');
   if (std::isfinite(value)) fmt::format_to(std::back_inserter(out), "{}", value);
 }
 
 }  // namespace
-
-std::string_view published_flag_name(int bit) noexcept {
-  return bit >= 0 && bit < kPublishedFlagCount ? kFlagNames[static_cast<std::size_t>(bit)]
-                                               : "unknown";
-}
-
-PublishedValues published_values(const PipelineOutput& out, const SamplePair& pair,
-                                 std::string_view kind, bool calibrated, bool simulated) {
-  const Estimate& estimate = selected_estimate(out, kind);
-  const bool held =
-      (out.pipeline_flags & kPipelineHeld) != 0 || (estimate.flags & kEstInvalidInput) != 0;
-  PublishedValues v;
-  v.seq = out.seq;
-  v.t_mono_ns = out.t_ns;
-  if (!held) {
-    v.omega = finite_or_nan(estimate.omega);
-    if (estimate.sigma > 0.0) v.sigma = finite_or_nan(estimate.sigma);
-    if ((out.centripetal.flags & (kEstGated | kEstInvalidInput)) == 0) {
-      v.omega_c = finite_or_nan(out.centripetal.omega);
-    }
-    if ((out.tangential.flags & kEstInvalidInput) == 0) {
-      v.omega_t = finite_or_nan(out.tangential.omega);
-    }
-    const Estimate& for_alpha = kind == "centripetal" ? out.tangential : estimate;
-    v.alpha = finite_or_nan(for_alpha.alpha);
-    v.gyro = out.gyro_radps;
-  }
-  std::uint32_t flags = 0;
-  const std::uint32_t pf = pair.flags;
-  if ((pf & kPairHardwareSync) != 0 && (pf & kPairTagMismatch) == 0) flags |= kPubSynced;
-  if (calibrated) flags |= kPubCalibrated;
-  if ((estimate.flags & kEstSaturatedInput) != 0 ||
-      (out.pipeline_flags & kPipelineGyroSaturated) != 0) {
-    flags |= kPubSaturated;
-  }
-  if ((estimate.flags & kEstNotConverged) == 0 && !held) flags |= kPubConverged;
-  if ((out.centripetal.flags & kEstGated) != 0) flags |= kPubGated;
-  if ((pf & kPairSensorFault) != 0 || held) flags |= kPubFault;
-  if ((pf & kPairTagMismatch) != 0) flags |= kPubMisaligned;
-  if ((pf & kPairAfterMissedTick) != 0) flags |= kPubMissedTick;
-  if ((pf & kPairOverrun) != 0) flags |= kPubOverrun;
-  if ((pf & kPairSensorRecovered) != 0) flags |= kPubRecovered;
-  if (simulated) flags |= kPubSimulated;
-  if ((pf & kPairIrregularTick) != 0) flags |= kPubIrregularTick;
-  if ((estimate.flags & kEstSignUnknown) != 0 && !held) flags |= kPubSignUnknown;
-  if ((estimate.flags & kEstInconsistent) != 0) flags |= kPubInconsistent;
-  v.flags = flags;
-  return v;
-}
 
 std::string estimates_csv_header(bool with_reference) {
   std::string out =
@@ -137,13 +79,15 @@ ReplayResult replay(RecordingReader& reader, const ReplayOverrides& overrides,
   std::array<std::vector<double>, 3> omega;
   std::array<std::vector<double>, 3> sigma;
 
+  const PublishingContext publishing{.estimator_kind = result.estimator_kind,
+                                     .calibrated = header.calibration_applied,
+                                     .simulated = header.simulated};
   RecordedPair row;
   ReplayStep step;
   while (reader.next(row)) {
     step.row = &row;
     step.output = pipeline.process(row.pair);
-    step.values = published_values(step.output, row.pair, result.estimator_kind,
-                                   header.calibration_applied, header.simulated);
+    step.values = published_values(step.output, row.pair.flags, publishing);
     step.reference = std::numeric_limits<double>::quiet_NaN();
     if (with_reference && std::isfinite(row.ref_omega)) {
       if (!reference_started) {

@@ -13,6 +13,7 @@
 #include "omega/bessel.hpp"
 #include "omega/metrics.hpp"
 #include "omega/pipeline.hpp"
+#include "published/published.hpp"
 #include "recording/format.hpp"
 #include "recording/reader.hpp"
 
@@ -24,49 +25,6 @@ struct ReplayOverrides {
   std::optional<double> filter_cutoff_hz;
   std::optional<std::string> estimator_kind;
 };
-
-/// The protocol's flag bits, in its order (docs/protocol.md, Flags).
-enum PublishedFlag : std::uint32_t {
-  kPubSynced = 1u << 0,
-  kPubCalibrated = 1u << 1,
-  kPubSaturated = 1u << 2,
-  kPubConverged = 1u << 3,
-  kPubGated = 1u << 4,
-  kPubFault = 1u << 5,
-  kPubMisaligned = 1u << 6,
-  kPubMissedTick = 1u << 7,
-  kPubOverrun = 1u << 8,
-  kPubRecovered = 1u << 9,
-  kPubSimulated = 1u << 10,
-  kPubIrregularTick = 1u << 11,
-  kPubSignUnknown = 1u << 12,
-  kPubInconsistent = 1u << 13,
-};
-inline constexpr int kPublishedFlagCount = 14;
-/// "synced", "calibrated", ... as the protocol names them.
-[[nodiscard]] std::string_view published_flag_name(int bit) noexcept;
-
-/// One OMEGA message's values; NaN where the protocol leaves a field out.
-struct PublishedValues {
-  std::uint64_t seq = 0;
-  MonoNs t_mono_ns = 0;
-  double omega = std::numeric_limits<double>::quiet_NaN();
-  double sigma = std::numeric_limits<double>::quiet_NaN();
-  double omega_c = std::numeric_limits<double>::quiet_NaN();
-  double omega_t = std::numeric_limits<double>::quiet_NaN();
-  double alpha = std::numeric_limits<double>::quiet_NaN();
-  std::array<Vec3, 2> gyro{Vec3::Constant(std::numeric_limits<double>::quiet_NaN()),
-                           Vec3::Constant(std::numeric_limits<double>::quiet_NaN())};
-  std::uint32_t flags = 0;  ///< PublishedFlag bits
-};
-
-/// What omegad publishes for one pipeline output, by the rules of
-/// services/omegad/sampler.cpp (held pairs lose their values, a gated
-/// centripetal estimate is left out, the centripetal kind takes alpha from
-/// the tangential estimator).
-[[nodiscard]] PublishedValues published_values(const PipelineOutput& out, const SamplePair& pair,
-                                               std::string_view estimator_kind, bool calibrated,
-                                               bool simulated);
 
 /// The estimates CSV: the protocol's OMEGA field names; gyro as gyro_1_x ..
 /// gyro_2_z; flags as the protocol's names joined by '|'; a missing value is

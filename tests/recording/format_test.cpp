@@ -7,8 +7,11 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <stdexcept>
 #include <vector>
 
+#include "omega/pipeline.hpp"
+#include "omega/units.hpp"
 #include "recording/reader.hpp"
 #include "recording/simulate.hpp"
 #include "recording/writer.hpp"
@@ -36,6 +39,9 @@ RecordingHeader awkward_header() {
   h.baseline_m = Vec3(0.1 + 0.2, -1e-17, 1.0 / 3.0);
   h.sign_axis = Vec3(0.0, -1.0, 0.0);
   h.accel_noise_bandwidth_hz = 184.0 * 1.5707963267948966;
+  h.accel_bias_sigma_mps2 = 0.15000000000000002;
+  h.accel_scale_sigma = 1.0 / 300.0;
+  h.accel_misalignment_sigma_rad = 0.019198621771937624;
   h.max_gap_s = 0.3;
   h.hold_on_tag_mismatch = false;
   h.calibration_applied = true;
@@ -132,6 +138,9 @@ TEST(RecordingFormat, HeaderAndPairsReadBackBitForBit) {
   EXPECT_TRUE(same_vec(h.baseline_m, header.baseline_m));
   EXPECT_TRUE(same_vec(h.sign_axis, header.sign_axis));
   EXPECT_TRUE(same_bits(h.accel_noise_bandwidth_hz, header.accel_noise_bandwidth_hz));
+  EXPECT_TRUE(same_bits(h.accel_bias_sigma_mps2, header.accel_bias_sigma_mps2));
+  EXPECT_TRUE(same_bits(h.accel_scale_sigma, header.accel_scale_sigma));
+  EXPECT_TRUE(same_bits(h.accel_misalignment_sigma_rad, header.accel_misalignment_sigma_rad));
   EXPECT_TRUE(same_bits(h.max_gap_s, 0.3));
   EXPECT_FALSE(h.hold_on_tag_mismatch);
   EXPECT_TRUE(h.calibration_applied);
@@ -163,6 +172,50 @@ TEST(RecordingFormat, HeaderAndPairsReadBackBitForBit) {
   }
   EXPECT_EQ(n, rows.size());
   EXPECT_FALSE(reader.truncated());
+}
+
+// The estimators' error model travels with the recording, so a replay is
+// told what the daemon was; a recording from before the keys was made with
+// the defaults.
+TEST(RecordingFormat, TheResidualsTheEstimatorWasToldReachTheReplay) {
+  RecordingHeader older;
+  parse_header_line("# sample_rate_hz = 400", older, "old.csv:2");
+  const PipelineConfig from_older = pipeline_config(older);
+  EXPECT_DOUBLE_EQ(from_older.estimators.accel_errors.bias_sigma_mps2, 5e-3 * kStandardGravity);
+  EXPECT_DOUBLE_EQ(from_older.estimators.accel_errors.scale_sigma, 0.005);
+  EXPECT_DOUBLE_EQ(from_older.estimators.accel_errors.misalignment_sigma_rad, 0.3 * kDegToRad);
+
+  // What a daemon told about a hurried calibration writes, a replay reads.
+  PipelineConfig live;
+  set_residuals(live.estimators.accel_errors,
+                {.bias_mg = 15.0, .scale_percent = 1.0, .misalignment_deg = 1.0});
+  live.max_gap_s = 0.5;
+  RecordingHeader told;
+  set_pipeline(told, live);
+  RecordingHeader read;
+  const std::string text = format_header(told);
+  std::size_t line_start = text.find('\n') + 1;
+  for (std::size_t end; (end = text.find('\n', line_start)) != std::string::npos;
+       line_start = end + 1) {
+    const std::string_view line = std::string_view(text).substr(line_start, end - line_start);
+    if (line.starts_with('#')) parse_header_line(line, read, "x");
+  }
+  const PipelineConfig replayed = pipeline_config(read);
+  EXPECT_EQ(replayed.estimators.accel_errors.bias_sigma_mps2,
+            live.estimators.accel_errors.bias_sigma_mps2);
+  EXPECT_EQ(replayed.estimators.accel_errors.scale_sigma, live.estimators.accel_errors.scale_sigma);
+  EXPECT_EQ(replayed.estimators.accel_errors.misalignment_sigma_rad,
+            live.estimators.accel_errors.misalignment_sigma_rad);
+  EXPECT_EQ(replayed.max_gap_s, 0.5);
+
+  RecordingHeader zero;
+  parse_header_line("# accel_bias_sigma_mps2 = 0", zero, "bad.csv:2");
+  try {
+    const Pipeline refused(pipeline_config(zero));
+    ADD_FAILURE() << "a zero residual was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("calibration residuals"));
+  }
 }
 
 TEST(RecordingFormat, CutOffLastLineIsIgnoredAndCounted) {

@@ -211,7 +211,7 @@ TEST(Replay, EstimatesCsvUsesTheProtocolsNamesAndLeavesMissingValuesEmpty) {
   v.sigma = 0.002;
   v.alpha = -1.5;
   v.gyro = {Vec3(0.0, 0.30000000000000004, -1e-9), Vec3(1.0, 2.0, 3.0)};
-  v.flags = kPubSynced | kPubConverged | kPubGated | kPubSimulated;
+  v.flags = kFlagSynced | kFlagConverged | kFlagGated | kFlagSimulated;
   EXPECT_EQ(estimates_csv_header(true),
             "seq,t_mono_ns,omega,sigma,omega_c,omega_t,alpha,gyro_1_x,gyro_1_y,gyro_1_z,gyro_2_x,"
             "gyro_2_y,gyro_2_z,flags,ref_omega\n");

@@ -1,11 +1,12 @@
 # Tests of the daemon and its clients.
 #
-# omegad_unit_test: configuration, protocol, hand-off and server in-process.
+# omegad_unit_test: configuration, protocol, what is published, hand-off and
+# server in-process.
 # omegad_e2e_test, omegad_lifecycle_test: the real binaries on simulated
 # sensors in a temporary directory.
 omega_add_gtest(omegad_unit_test
-  SOURCES config_test.cpp protocol_test.cpp recorder_test.cpp sampler_test.cpp seqlock_test.cpp
-          server_test.cpp
+  SOURCES config_test.cpp protocol_test.cpp published_test.cpp recorder_test.cpp sampler_test.cpp
+          seqlock_test.cpp server_test.cpp
   LIBS omega_service omega_test_allocation_counter)
 
 # Tests that run the real binaries: they know where the build put them.

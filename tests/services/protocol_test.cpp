@@ -161,9 +161,9 @@ TEST(Omega, TimeHasMillisecondsInUtc) {
 
 TEST(Omega, EveryFlagHasAName) {
   fmt::memory_buffer out;
-  append_flags(out, (1u << kSampleFlagCount) - 1);
+  append_flags(out, (1u << kPublishedFlagCount) - 1);
   const json flags = json::parse(std::string(out.data(), out.size()));
-  ASSERT_EQ(flags.size(), static_cast<std::size_t>(kSampleFlagCount));
+  ASSERT_EQ(flags.size(), static_cast<std::size_t>(kPublishedFlagCount));
   for (const auto& name : flags) EXPECT_NE(name, "unknown");
 }
 

@@ -2,6 +2,7 @@
 // pair and wakes the server for each, allocates nothing while it runs, and
 // takes a calibration from the mailbox at its next pair.
 #include "omegad/sampler.hpp"
+#include "omegad/pipeline_settings.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/eventfd.h>
@@ -23,13 +24,7 @@ Config sim_config() {
 }
 
 PipelineConfig pipeline_for(const Config& config) {
-  PipelineConfig p;
-  p.sample_rate_hz = config.sampling.rate_hz;
-  p.filter_order = config.filter.order;
-  p.filter_cutoff_hz = config.filter.cutoff_hz;
-  p.baseline_m = config.estimator.baseline_m;
-  p.sign_axis = config.estimator.sign_axis;
-  return p;
+  return daemon_pipeline_config(config, CalibrationSet{});
 }
 
 void wait_for_progress(const Sampler& sampler, std::uint64_t pairs) {

@@ -1,0 +1,20 @@
+#include "omegad/pipeline_settings.hpp"
+
+#include "omegad/rig.hpp"
+
+namespace omega::service {
+
+PipelineConfig daemon_pipeline_config(const Config& config, const CalibrationSet& calibration) {
+  PipelineConfig pipeline;
+  pipeline.sample_rate_hz = config.sampling.rate_hz;
+  pipeline.filter_order = config.filter.order;
+  pipeline.filter_cutoff_hz = config.filter.cutoff_hz;
+  pipeline.baseline_m = config.estimator.baseline_m;
+  pipeline.sign_axis = config.estimator.sign_axis;
+  pipeline.calibration = calibration;
+  pipeline.estimators.accel_errors.noise_bandwidth_hz = accel_noise_bandwidth_hz(config.sensors);
+  set_residuals(pipeline.estimators.accel_errors, config.estimator.residuals);
+  return pipeline;
+}
+
+}  // namespace omega::service
