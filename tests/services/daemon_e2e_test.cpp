@@ -219,8 +219,26 @@ TEST_F(SimDaemon, WatchRatesAreWhatWasAsked) {
 TEST_F(SimDaemon, RawWatchCarriesThePair) {
   LineClient client = connect();
   client.request(R"({"cmd":"watch","rate_hz":20,"raw":true})", "WATCH");
-  const json m = client.read_class("OMEGA");
-  ASSERT_TRUE(m.contains("raw")) << m.dump();
+  // Each raw pair carries both chips' FSYNC tags, and the flags say whether
+  // they agree: a host slow enough to read a chip after its next sample (a
+  // sanitizer build, a loaded machine) gives a misaligned pair, as a real
+  // one would. The checks below are made on the first pair both latched.
+  json m;
+  for (int i = 0; i < 20; ++i) {
+    const json candidate = client.read_class("OMEGA");
+    ASSERT_TRUE(candidate.contains("raw")) << candidate.dump();
+    const json& fsync = candidate["raw"]["fsync"];
+    const auto flags = candidate.value("flags", json::array());
+    const bool misaligned = std::find(flags.begin(), flags.end(), "misaligned") != flags.end();
+    if (misaligned) {
+      EXPECT_NE(fsync, json::array({1, 1})) << "flagged misaligned, yet both chips latched";
+      continue;
+    }
+    EXPECT_EQ(fsync, json::array({1, 1})) << "not flagged misaligned: both chips latched";
+    m = candidate;
+    break;
+  }
+  ASSERT_FALSE(m.is_null()) << "20 pairs in a row misaligned";
   const json& raw = m["raw"];
   // Sensor 1 hangs below the pivot: X points up the arm and reads about +1 g
   // (centripetal acceleration adds to it), Y (the axis) about 0.
@@ -229,7 +247,6 @@ TEST_F(SimDaemon, RawWatchCarriesThePair) {
   EXPECT_LT(ax, 1.6 * 9.80665);
   EXPECT_NEAR(raw["accel"][0][1].get<double>(), 0.0, 0.3);
   EXPECT_EQ(raw["counts"][0].size(), 7u);
-  EXPECT_EQ(raw["fsync"], json::array({1, 1})) << "both chips latched the strobe";
   EXPECT_GT(raw["read_done_ns"][1].get<std::int64_t>(), raw["read_done_ns"][0].get<std::int64_t>());
   EXPECT_NEAR(raw["temperature_c"][0].get<double>(), 25.0, 5.0);
   client.request(R"({"cmd":"unwatch"})", "WATCH");
