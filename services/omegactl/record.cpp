@@ -6,15 +6,16 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <limits>
 #include <nlohmann/json.hpp>
 
-#include "omega/units.hpp"
 #include "omegactl/connection.hpp"
 #include "omegad/calibration_file.hpp"
 #include "omegad/config.hpp"
 #include "omegad/recorder.hpp"
 #include "omegad/rig.hpp"
 #include "published/published.hpp"
+#include "recording/recorded_pair.hpp"
 #include "recording/writer.hpp"
 
 namespace omega::ctl {
@@ -120,24 +121,20 @@ recording::RecordedPair pair_from(const json& m, const recording::RecordingHeade
   read_array(raw->at("temperature_c"), temperature);
   std::array<int, 2> fsync{};
   read_array(raw->at("fsync"), fsync);
-  read_array(raw->at("read_done_ns"), p.read_done_ns);
+  std::array<MonoNs, 2> read_done_ns{};
+  read_array(raw->at("read_done_ns"), read_done_ns);
   for (std::size_t i = 0; i < 2; ++i) {
-    const auto& c = counts[i];
-    p.raw[i].accel = {c[0], c[1], c[2]};
-    p.raw[i].temperature = c[3];
-    p.raw[i].gyro = {c[4], c[5], c[6]};
-    p.fsync_tag[i] = static_cast<std::uint8_t>(fsync[i]);
     // The SI values as sent (the daemon's own); saturation as to_si marks it.
-    const ImuSample from_counts = to_si(p.raw[i], header.accel_range, header.gyro_range);
-    p.imu[i].accel_mps2 = read_vec(raw->at("accel")[i]);
-    p.imu[i].gyro_radps = read_vec(raw->at("gyro")[i]);
-    p.imu[i].temperature_c = temperature[i];
-    p.imu[i].accel_saturated = from_counts.accel_saturated;
-    p.imu[i].gyro_saturated = from_counts.gyro_saturated;
+    recording::ChipReading reading;
+    reading.counts = recording::raw_imu_of(counts[i]);
+    reading.accel_mps2 = read_vec(raw->at("accel")[i]);
+    reading.gyro_radps = read_vec(raw->at("gyro")[i]);
+    reading.temperature_c = temperature[i];
+    reading.fsync_tag = static_cast<std::uint8_t>(fsync[i]);
+    reading.read_done_ns = read_done_ns[i];
+    recording::set_chip_reading(p, i, reading, header);
   }
-  if (header.reference == recording::ReferenceSource::kGyro1) {
-    row.ref_omega = p.imu[0].gyro_radps.dot(header.sign_axis);
-  }
+  recording::set_reference(row, header, true, std::numeric_limits<double>::quiet_NaN());
   return row;
 }
 

@@ -10,6 +10,7 @@
 #include "omegad/pipeline_settings.hpp"
 #include "omegad/protocol.hpp"
 #include "omegad/rig.hpp"
+#include "recording/recorded_pair.hpp"
 
 namespace omega::service {
 namespace {
@@ -65,28 +66,18 @@ recording::RecordedPair recorded_pair(const PublishedSample& s,
   p.tick_ns = s.t_mono_ns;
   p.flags = s.pair_flags;
   for (std::size_t i = 0; i < 2; ++i) {
-    p.read_done_ns[i] = s.read_done_ns[i];
-    p.fsync_tag[i] = s.fsync[i];
-    const auto& c = s.counts[i];
-    p.raw[i].accel = {c[0], c[1], c[2]};
-    p.raw[i].temperature = c[3];
-    p.raw[i].gyro = {c[4], c[5], c[6]};
     // The SI values are the sampling thread's own, not recomputed: the
     // recording holds exactly what the pipeline was given.
-    p.imu[i].accel_mps2 = to_vec(s.raw_accel[i]);
-    p.imu[i].gyro_radps = to_vec(s.raw_gyro[i]);
-    p.imu[i].temperature_c = s.temperature_c[i];
-    const ImuSample from_counts = to_si(p.raw[i], header.accel_range, header.gyro_range);
-    p.imu[i].accel_saturated = from_counts.accel_saturated;
-    p.imu[i].gyro_saturated = from_counts.gyro_saturated;
+    recording::ChipReading reading;
+    reading.counts = recording::raw_imu_of(s.counts[i]);
+    reading.accel_mps2 = to_vec(s.raw_accel[i]);
+    reading.gyro_radps = to_vec(s.raw_gyro[i]);
+    reading.temperature_c = s.temperature_c[i];
+    reading.fsync_tag = s.fsync[i];
+    reading.read_done_ns = s.read_done_ns[i];
+    recording::set_chip_reading(p, i, reading, header);
   }
-  switch (header.reference) {
-    case recording::ReferenceSource::kNone: break;
-    case recording::ReferenceSource::kTruth: row.ref_omega = s.truth_sample_omega; break;
-    case recording::ReferenceSource::kGyro1:
-      if (s.raw_valid) row.ref_omega = p.imu[0].gyro_radps.dot(header.sign_axis);
-      break;
-  }
+  recording::set_reference(row, header, s.raw_valid, s.truth_sample_omega);
   return row;
 }
 
