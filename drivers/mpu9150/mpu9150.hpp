@@ -23,6 +23,7 @@
 #include "clock/clock.hpp"
 #include "i2c/i2c_bus.hpp"
 #include "mpu9150/mpu9150_registers.hpp"
+#include "omega/names.hpp"
 #include "omega/types.hpp"
 #include "omega/units.hpp"
 
@@ -50,11 +51,30 @@ enum class FsyncChannel : std::uint8_t {
   kAccelZoutL = 7,
 };
 
+/// The names configurations and logs give each CLKSEL and EXT_SYNC_SET
+/// value: the only spelling of each, in both directions.
+inline constexpr std::array<NamedValue<ClockSource>, 6> kClockSourceNames{{
+    {ClockSource::kInternal8MHz, "internal"},
+    {ClockSource::kPllGyroX, "pll-gyro-x"},
+    {ClockSource::kPllGyroY, "pll-gyro-y"},
+    {ClockSource::kPllGyroZ, "pll-gyro-z"},
+    {ClockSource::kPllExternal32kHz, "external-32k"},
+    {ClockSource::kPllExternal19MHz, "external-19m2"},
+}};
+inline constexpr std::array<NamedValue<FsyncChannel>, 8> kFsyncChannelNames{{
+    {FsyncChannel::kDisabled, "off"},
+    {FsyncChannel::kTempOutL, "temp"},
+    {FsyncChannel::kGyroXoutL, "gyro-x"},
+    {FsyncChannel::kGyroYoutL, "gyro-y"},
+    {FsyncChannel::kGyroZoutL, "gyro-z"},
+    {FsyncChannel::kAccelXoutL, "accel-x"},
+    {FsyncChannel::kAccelYoutL, "accel-y"},
+    {FsyncChannel::kAccelZoutL, "accel-z"},
+}};
+
 std::string_view to_string(ClockSource source) noexcept;
 std::string_view to_string(FsyncChannel channel) noexcept;
-/// "internal", "pll-gyro-x", "pll-gyro-y", "pll-gyro-z", "external-32k", "external-19m2".
 std::optional<ClockSource> parse_clock_source(std::string_view text) noexcept;
-/// "off", "temp", "gyro-x", "gyro-y", "gyro-z", "accel-x", "accel-y", "accel-z".
 std::optional<FsyncChannel> parse_fsync_channel(std::string_view text) noexcept;
 
 struct Mpu9150Config {
@@ -101,6 +121,15 @@ struct Mpu9150Config {
 std::string validate(const Mpu9150Config& config);
 /// The chip's sample rate for a configuration, in Hz (nominal, no clock error).
 double sample_rate_hz(const Mpu9150Config& config) noexcept;
+/// The rate SMPLRT_DIV divides (RM 4.2): 8 kHz with the DLPF off (DLPF_CFG
+/// 0 or 7), 1 kHz with it on.
+[[nodiscard]] double gyro_output_rate_hz(std::uint8_t dlpf_cfg) noexcept;
+/// The SMPLRT_DIV that gives `rate_hz` with this DLPF_CFG, if one does.
+[[nodiscard]] std::optional<std::uint8_t> sample_rate_divider(std::uint8_t dlpf_cfg,
+                                                              int rate_hz) noexcept;
+/// The DLPF's -3 dB bandwidth for DLPF_CFG 0..6 (RM 4.3), accelerometer and gyro.
+[[nodiscard]] double accel_bandwidth_hz(std::uint8_t dlpf_cfg) noexcept;
+[[nodiscard]] double gyro_bandwidth_hz(std::uint8_t dlpf_cfg) noexcept;
 
 enum class Mpu9150Error : std::uint8_t {
   kNone,

@@ -56,11 +56,29 @@ std::uint8_t mst_dly_for(const Mpu9150Config& config, double& rate_hz) {
 
 }  // namespace
 
+double gyro_output_rate_hz(std::uint8_t dlpf_cfg) noexcept {
+  return (dlpf_cfg >= 1 && dlpf_cfg <= reg::kDlpfMaxEnabled) ? reg::kGyroOutputRateDlpfOnHz
+                                                             : reg::kGyroOutputRateDlpfOffHz;
+}
+
 double sample_rate_hz(const Mpu9150Config& config) noexcept {
-  const double gyro_rate = (config.dlpf_cfg >= 1 && config.dlpf_cfg <= reg::kDlpfMaxEnabled)
-                               ? reg::kGyroOutputRateDlpfOnHz
-                               : reg::kGyroOutputRateDlpfOffHz;
-  return gyro_rate / (1.0 + config.sample_rate_div);
+  return gyro_output_rate_hz(config.dlpf_cfg) / (1.0 + config.sample_rate_div);
+}
+
+std::optional<std::uint8_t> sample_rate_divider(std::uint8_t dlpf_cfg, int rate_hz) noexcept {
+  const auto output_rate = static_cast<int>(gyro_output_rate_hz(dlpf_cfg));
+  if (rate_hz <= 0 || output_rate % rate_hz != 0) return std::nullopt;
+  const int divider = output_rate / rate_hz - 1;
+  if (divider > reg::kMaxSampleRateDivider) return std::nullopt;
+  return static_cast<std::uint8_t>(divider);
+}
+
+double accel_bandwidth_hz(std::uint8_t dlpf_cfg) noexcept {
+  return reg::kAccelDlpfBandwidthHz.at(std::min<std::size_t>(dlpf_cfg, reg::kDlpfMaxEnabled));
+}
+
+double gyro_bandwidth_hz(std::uint8_t dlpf_cfg) noexcept {
+  return reg::kGyroDlpfBandwidthHz.at(std::min<std::size_t>(dlpf_cfg, reg::kDlpfMaxEnabled));
 }
 
 std::string validate(const Mpu9150Config& config) {
@@ -241,45 +259,19 @@ std::string_view mpu9150_register_name(std::uint8_t r) noexcept {
 }
 
 std::string_view to_string(ClockSource source) noexcept {
-  switch (source) {
-    case ClockSource::kInternal8MHz: return "internal";
-    case ClockSource::kPllGyroX: return "pll-gyro-x";
-    case ClockSource::kPllGyroY: return "pll-gyro-y";
-    case ClockSource::kPllGyroZ: return "pll-gyro-z";
-    case ClockSource::kPllExternal32kHz: return "external-32k";
-    case ClockSource::kPllExternal19MHz: return "external-19m2";
-  }
-  return "?";
+  return name_in<ClockSource>(kClockSourceNames, source);
 }
 
 std::string_view to_string(FsyncChannel channel) noexcept {
-  switch (channel) {
-    case FsyncChannel::kDisabled: return "off";
-    case FsyncChannel::kTempOutL: return "temp";
-    case FsyncChannel::kGyroXoutL: return "gyro-x";
-    case FsyncChannel::kGyroYoutL: return "gyro-y";
-    case FsyncChannel::kGyroZoutL: return "gyro-z";
-    case FsyncChannel::kAccelXoutL: return "accel-x";
-    case FsyncChannel::kAccelYoutL: return "accel-y";
-    case FsyncChannel::kAccelZoutL: return "accel-z";
-  }
-  return "?";
+  return name_in<FsyncChannel>(kFsyncChannelNames, channel);
 }
 
 std::optional<ClockSource> parse_clock_source(std::string_view text) noexcept {
-  for (std::uint8_t code = 0; code <= reg::kClkselPllExternal19M2; ++code) {
-    const auto source = static_cast<ClockSource>(code);
-    if (to_string(source) == text) return source;
-  }
-  return std::nullopt;
+  return value_in<ClockSource>(kClockSourceNames, text);
 }
 
 std::optional<FsyncChannel> parse_fsync_channel(std::string_view text) noexcept {
-  for (std::uint8_t code = 0; code <= reg::kExtSyncAccelZoutL; ++code) {
-    const auto channel = static_cast<FsyncChannel>(code);
-    if (to_string(channel) == text) return channel;
-  }
-  return std::nullopt;
+  return value_in<FsyncChannel>(kFsyncChannelNames, text);
 }
 
 std::string_view to_string(Mpu9150Error error) noexcept {

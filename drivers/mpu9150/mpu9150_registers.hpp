@@ -9,6 +9,7 @@
 // The AK8975 behind the auxiliary bus has its own header, ak8975_registers.hpp.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "omega/types.hpp"
@@ -92,6 +93,11 @@ inline constexpr double kGyroOutputRateDlpfOffHz = 8000.0;
 inline constexpr double kGyroOutputRateDlpfOnHz = 1000.0;
 /// The accelerometer output rate is 1 kHz whatever DLPF_CFG (RM 4.2 note).
 inline constexpr double kAccelOutputRateHz = 1000.0;
+/// -3 dB bandwidths of DLPF_CFG 0..6 (RM 4.3 table), accelerometer and gyro.
+inline constexpr std::array<double, 7> kAccelDlpfBandwidthHz{260, 184, 94, 44, 21, 10, 5};
+inline constexpr std::array<double, 7> kGyroDlpfBandwidthHz{256, 188, 98, 42, 20, 10, 5};
+/// SMPLRT_DIV is 8 bits: the output rate is divided by 1 + 0..255 (RM 4.2).
+inline constexpr int kMaxSampleRateDivider = 255;
 
 // ---- GYRO_CONFIG / ACCEL_CONFIG, Registers 27-28 (RM 4.4, 4.5) ----
 inline constexpr int kFullScaleShift = 3;  ///< FS_SEL / AFS_SEL [4:3]

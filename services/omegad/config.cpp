@@ -9,7 +9,9 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <span>
 #include <sstream>
+#include <type_traits>
 #include <utility>
 
 namespace omega::service {
@@ -42,22 +44,6 @@ std::string_view type_name(const toml::node& node) {
     case toml::node_type::date_time: return "a date-time";
     default: return "nothing";
   }
-}
-
-/// Levenshtein distance, to suggest the key a typo was meant to be.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
 }
 
 std::string join(const std::vector<std::string_view>& names) {
@@ -177,6 +163,27 @@ class TableReader {
     wrong(*node, key, fmt::format("one of \"{}\"", fmt::join(names, "\", \"")));
   }
 
+  /// A value by its name in the enum's own table (omega/names.hpp);
+  /// `aliases` are older spellings still read, never offered.
+  template <typename E>
+  void named(std::string_view key, E& out,
+             std::type_identity_t<std::span<const NamedValue<E>>> table,
+             std::initializer_list<NamedValue<E>> aliases = {}) {
+    const toml::node* node = find(key);
+    if (node == nullptr) return;
+    if (const auto* text = node->as_string()) {
+      std::optional<E> value = value_in(table, text->get());
+      if (!value) value = value_in(std::span(aliases.begin(), aliases.size()), text->get());
+      if (value) {
+        out = *value;
+        return;
+      }
+    }
+    std::vector<std::string_view> names;
+    for (const NamedValue<E>& entry : table) names.push_back(entry.name);
+    wrong(*node, key, fmt::format("one of \"{}\"", fmt::join(names, "\", \"")));
+  }
+
   void vec3(std::string_view key, Vec3& out, std::string_view unit) {
     const toml::node* node = find(key);
     if (node == nullptr) return;
@@ -225,15 +232,7 @@ class TableReader {
     for (const auto& [key, node] : *table_) {
       const std::string_view name = key.str();
       if (std::find(known_.begin(), known_.end(), name) != known_.end()) continue;
-      std::string_view closest;
-      std::size_t best = 3;  // suggest only near misses
-      for (const auto& candidate : known_) {
-        const std::size_t d = edit_distance(name, candidate);
-        if (d < best) {
-          best = d;
-          closest = candidate;
-        }
-      }
+      const std::string_view closest = closest_name(name, known_);
       std::string message =
           fmt::format("unknown key (value {}); known keys here: {}", render(node), join(known_));
       if (!closest.empty()) message += fmt::format("; did you mean \"{}\"?", closest);
@@ -310,11 +309,10 @@ void read_sensors(const toml::table* t, SensorsConfig& c, Errors& e) {
             {"2000", GyroRange::k2000dps}});
   r.integer("dlpf_cfg", c.dlpf_cfg, 0, 6, " (DLPF_CFG; 1 = 184 Hz accelerometer bandwidth)");
   r.integer("sample_rate_hz", c.sample_rate_hz, 4, 8000, " Hz");
-  r.choice("clock_source", c.clock_source,
-           {{"internal", ClockSourceKind::kInternal},
-            {"pll-gyro-x", ClockSourceKind::kPllGyroX},
-            {"external-32k", ClockSourceKind::kExternal32k},
-            {"external-19m", ClockSourceKind::kExternal19M}});
+  // "external-19m" is how the key spelt 19.2 MHz before it took the
+  // driver's names; configurations that say it still mean it.
+  r.named("clock_source", c.clock_source, kClockSourceNames,
+          {{ClockSource::kPllExternal19MHz, "external-19m"}});
   r.boolean("magnetometer", c.magnetometer);
 }
 
@@ -548,10 +546,9 @@ void cross_check(const toml::table& root, const Config& c, Errors& e) {
                       c.estimator.sign_axis.z(), std::acos(std::min(1.0, cosine)) * kRadToDeg));
     }
   }
-  // The gyro output rate is 8 kHz with the DLPF off (DLPF_CFG 0), 1 kHz otherwise;
-  // the chip divides it by 1 + SMPLRT_DIV (RM-MPU-9150A section 4.2).
-  const int gyro_rate = c.sensors.dlpf_cfg == 0 ? 8000 : 1000;
-  if (gyro_rate % c.sensors.sample_rate_hz != 0 || gyro_rate / c.sensors.sample_rate_hz > 256) {
+  const auto dlpf_cfg = static_cast<std::uint8_t>(c.sensors.dlpf_cfg);
+  if (!sample_rate_divider(dlpf_cfg, c.sensors.sample_rate_hz)) {
+    const auto gyro_rate = static_cast<int>(gyro_output_rate_hz(dlpf_cfg));
     add("sensors", "sample_rate_hz",
         fmt::format("{} given; allowed with dlpf_cfg = {}: {} Hz / (1 + SMPLRT_DIV), SMPLRT_DIV "
                     "0..255, e.g. {}, {}, {}",
@@ -702,15 +699,6 @@ std::string_view to_string(RecordReference reference) noexcept {
     case RecordReference::kNone: return "none";
     case RecordReference::kGyro1: return "gyro1";
     case RecordReference::kTruth: return "truth";
-  }
-  return "?";
-}
-std::string_view to_string(ClockSourceKind kind) noexcept {
-  switch (kind) {
-    case ClockSourceKind::kInternal: return "internal";
-    case ClockSourceKind::kPllGyroX: return "pll-gyro-x";
-    case ClockSourceKind::kExternal32k: return "external-32k";
-    case ClockSourceKind::kExternal19M: return "external-19m";
   }
   return "?";
 }

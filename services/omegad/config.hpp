@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "mpu9150/mpu9150.hpp"
 #include "omega/estimators.hpp"
 #include "omega/types.hpp"
 #include "omega/units.hpp"
@@ -24,7 +25,6 @@ namespace omega::service {
 enum class SensorSource : std::uint8_t { kHardware, kSimulated };
 enum class TriggerKind : std::uint8_t { kGpioOut, kGpioIn, kTimer };
 enum class EstimatorKind : std::uint8_t { kFused, kCentripetal, kTangential };
-enum class ClockSourceKind : std::uint8_t { kInternal, kPllGyroX, kExternal32k, kExternal19M };
 enum class EdgeKind : std::uint8_t { kRising, kFalling };
 /// What the simulated chips add to the truth: what remains after a good
 /// calibration (bias, scale, misalignment) plus white noise; noise only; nothing.
@@ -44,7 +44,8 @@ struct SensorsConfig {
   int dlpf_cfg = 1;  ///< DLPF_CFG 0..6; 1 keeps the accelerometer's 1 kHz with 184 Hz bandwidth
   /// The chips' internal sample rate: 1 kHz / (1 + SMPLRT_DIV) (8 kHz with dlpf_cfg 0).
   int sample_rate_hz = 1000;
-  ClockSourceKind clock_source = ClockSourceKind::kPllGyroX;
+  /// CLKSEL, by the driver's names (kClockSourceNames).
+  ClockSource clock_source = ClockSource::kPllGyroX;
   bool magnetometer = false;
 };
 
@@ -243,7 +244,6 @@ ConfigResult parse_config(std::string_view text, const std::string& name);
 std::string_view to_string(SensorSource source) noexcept;
 std::string_view to_string(TriggerKind kind) noexcept;
 std::string_view to_string(EstimatorKind kind) noexcept;
-std::string_view to_string(ClockSourceKind kind) noexcept;
 std::string_view to_string(SimErrors errors) noexcept;
 std::string_view to_string(RecordReference reference) noexcept;
 

@@ -37,20 +37,6 @@ constexpr MonoNs kSimulatedTransferOverheadNs = 60'000;
 constexpr MonoNs kRealtimeWakeLatencyNs = 100'000;
 constexpr MonoNs kOrdinaryWakeLatencyNs = 500'000;
 
-/// -3 dB bandwidths of DLPF_CFG 0..6 (RM-MPU-9150A section 4.3), accelerometer and gyro.
-constexpr std::array<double, 7> kAccelDlpfHz{260, 184, 94, 44, 21, 10, 5};
-constexpr std::array<double, 7> kGyroDlpfHz{256, 188, 98, 42, 20, 10, 5};
-
-ClockSource clock_source(ClockSourceKind kind) {
-  switch (kind) {
-    case ClockSourceKind::kInternal: return ClockSource::kInternal8MHz;
-    case ClockSourceKind::kPllGyroX: return ClockSource::kPllGyroX;
-    case ClockSourceKind::kExternal32k: return ClockSource::kPllExternal32kHz;
-    case ClockSourceKind::kExternal19M: return ClockSource::kPllExternal19MHz;
-  }
-  return ClockSource::kPllGyroX;
-}
-
 TriggerMode trigger_mode(TriggerKind kind) {
   switch (kind) {
     case TriggerKind::kGpioOut: return TriggerMode::kGpioOut;
@@ -113,24 +99,26 @@ class StallingTrigger final : public Trigger {
 }  // namespace
 
 double accel_noise_bandwidth_hz(const SensorsConfig& sensors) {
-  return noise_bandwidth(kAccelDlpfHz[static_cast<std::size_t>(sensors.dlpf_cfg)],
+  return noise_bandwidth(accel_bandwidth_hz(static_cast<std::uint8_t>(sensors.dlpf_cfg)),
                          sensors.sample_rate_hz);
 }
 
 double gyro_noise_bandwidth_hz(const SensorsConfig& sensors) {
-  return noise_bandwidth(kGyroDlpfHz[static_cast<std::size_t>(sensors.dlpf_cfg)],
+  return noise_bandwidth(gyro_bandwidth_hz(static_cast<std::uint8_t>(sensors.dlpf_cfg)),
                          sensors.sample_rate_hz);
 }
 
 RigPlan plan_rig(const Config& config) {
   RigPlan plan;
-  const int gyro_rate = config.sensors.dlpf_cfg == 0 ? 8000 : 1000;
+  const auto dlpf_cfg = static_cast<std::uint8_t>(config.sensors.dlpf_cfg);
+  // load_config() has refused a rate no divider gives.
+  const std::uint8_t divider = sample_rate_divider(dlpf_cfg, config.sensors.sample_rate_hz).value();
   for (std::size_t i = 0; i < 2; ++i) {
     Mpu9150Config& c = plan.sensors[i];
     c.address = config.sensors.addresses[i];
-    c.clock_source = clock_source(config.sensors.clock_source);
-    c.sample_rate_div = static_cast<std::uint8_t>(gyro_rate / config.sensors.sample_rate_hz - 1);
-    c.dlpf_cfg = static_cast<std::uint8_t>(config.sensors.dlpf_cfg);
+    c.clock_source = config.sensors.clock_source;
+    c.sample_rate_div = divider;
+    c.dlpf_cfg = dlpf_cfg;
     c.accel_range = config.sensors.accel_range;
     c.gyro_range = config.sensors.gyro_range;
     c.magnetometer = config.sensors.magnetometer;

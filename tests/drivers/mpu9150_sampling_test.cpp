@@ -257,7 +257,32 @@ TEST(Mpu9150Sampling, SampleRateFollowsDlplfAndDivider) {
     EXPECT_NEAR(static_cast<double>(n), static_cast<double>(c.per_second), 1.0)
         << "dlpf " << int(c.dlpf) << " div " << int(c.div);
     EXPECT_DOUBLE_EQ(sample_rate_hz(config), static_cast<double>(c.per_second));
+    EXPECT_EQ(sample_rate_divider(c.dlpf, static_cast<int>(c.per_second)), c.div)
+        << "the divider for a rate is the one that gives it";
   }
+}
+
+TEST(Mpu9150Sampling, ARateNoDividerGivesHasNone) {
+  EXPECT_EQ(sample_rate_divider(1, 300), std::nullopt) << "1000 / 300 is not whole";
+  EXPECT_EQ(sample_rate_divider(1, 2), std::nullopt) << "SMPLRT_DIV 499 does not fit 8 bits";
+  EXPECT_EQ(sample_rate_divider(1, 0), std::nullopt);
+  EXPECT_EQ(sample_rate_divider(0, 4000), std::uint8_t{1}) << "8 kHz with the DLPF off";
+  EXPECT_EQ(sample_rate_divider(1, 4000), std::nullopt) << "more than the 1 kHz output rate";
+  EXPECT_DOUBLE_EQ(accel_bandwidth_hz(1), 184.0);
+  EXPECT_DOUBLE_EQ(gyro_bandwidth_hz(3), 42.0);
+}
+
+TEST(Mpu9150Names, EachTableNamesEveryValueOnceBothWays) {
+  for (const auto& entry : kClockSourceNames) {
+    EXPECT_EQ(to_string(entry.value), entry.name);
+    EXPECT_EQ(parse_clock_source(entry.name), entry.value);
+  }
+  for (const auto& entry : kFsyncChannelNames) {
+    EXPECT_EQ(to_string(entry.value), entry.name);
+    EXPECT_EQ(parse_fsync_channel(entry.name), entry.value);
+  }
+  EXPECT_EQ(parse_clock_source("external-19m"), std::nullopt) << "one spelling in the driver";
+  EXPECT_EQ(to_string(static_cast<ClockSource>(6)), "?") << "CLKSEL 6 is reserved";
 }
 
 TEST(Mpu9150Sampling, TwoChipsFiftyPpmApartDriftByTheExpectedSamples) {

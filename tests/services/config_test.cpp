@@ -128,6 +128,23 @@ TEST(Config, AResidualOfZeroIsRefusedWithWhatItMeans) {
                                "left after calibration"));
 }
 
+TEST(Config, ClockSourceTakesTheDriversNamesAndTheOldSpelling) {
+  for (const NamedValue<ClockSource>& entry : kClockSourceNames) {
+    const std::string text = "[sensors]\nclock_source = \"" + std::string(entry.name) + "\"\n";
+    const ConfigResult result = parse_config(text, "c.toml");
+    ASSERT_TRUE(result.config.has_value()) << entry.name;
+    EXPECT_EQ(result.config->sensors.clock_source, entry.value) << entry.name;
+  }
+  const ConfigResult old = parse_config("[sensors]\nclock_source = \"external-19m\"\n", "c.toml");
+  ASSERT_TRUE(old.config.has_value());
+  EXPECT_EQ(old.config->sensors.clock_source, ClockSource::kPllExternal19MHz);
+  const std::string error =
+      only_error(parse_config("[sensors]\nclock_source = \"crystal\"\n", "c.toml"));
+  EXPECT_THAT(error, HasSubstr("c.toml:2:16: sensors.clock_source: \"crystal\" given"));
+  EXPECT_THAT(error, HasSubstr("\"pll-gyro-z\", \"external-32k\", \"external-19m2\""));
+  EXPECT_THAT(error, ::testing::Not(HasSubstr("\"external-19m\"")));
+}
+
 TEST(Config, WrongTypeNamesTheTypeGiven) {
   const std::string error = only_error(parse_config("[sampling]\nrate_hz = \"fast\"\n", "t.toml"));
   EXPECT_THAT(error, HasSubstr("t.toml:2:11: sampling.rate_hz: \"fast\" given (a string); "
