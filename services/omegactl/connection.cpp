@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -26,6 +27,12 @@ std::string describe_connect_error(const std::string& path, int error_number) {
           "status omegad (or pass --socket / set OMEGAD_SOCKET)",
           path);
     case ECONNREFUSED:
+      // connect() on a path that is a plain file or a directory also says
+      // "refused": that is a wrong --socket, not a dead daemon.
+      if (struct stat st{}; stat(path.c_str(), &st) == 0 && !S_ISSOCK(st.st_mode)) {
+        return fmt::format("cannot connect to {}: it is {}, not a socket; check --socket", path,
+                           S_ISDIR(st.st_mode) ? "a directory" : "a file");
+      }
       return fmt::format(
           "cannot connect to {}: connection refused; the socket is left over and "
           "omegad is not running: systemctl status omegad",

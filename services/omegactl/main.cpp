@@ -9,7 +9,12 @@
 #include <cstdio>
 #include <deque>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
 
+#include "omega/names.hpp"
 #include "omega/types.hpp"
 #include "omegactl/calibrate.hpp"
 #include "omegactl/connection.hpp"
@@ -64,12 +69,55 @@ int command_get(const std::string& socket, bool raw) {
 }
 
 int command_version(const std::string& socket) {
+  // Our own version first: it is what a bug report needs even with no daemon.
+  std::printf("omegactl %s\n", OMEGA_RELEASE);
+  std::fflush(stdout);
   Connection connection(socket);
   const json version = await(connection, "VERSION");
-  std::printf("omegactl %s; omegad %s (protocol %d) on %s\n", OMEGA_RELEASE,
-              version.value("release", "?").c_str(), version.value("proto", 0), socket.c_str());
+  std::printf("omegad %s (protocol %d) on %s\n", version.value("release", "?").c_str(),
+              version.value("proto", 0), socket.c_str());
   return 0;
 }
+
+/// A first word that is no command ("omegactl gett"): say so and what it
+/// was likely meant to be, where CLI11 would say only that one is required.
+std::optional<std::string> unknown_command(const CLI::App& app, int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view word = argv[i];
+    if (word == "-s" || word == "--socket") {
+      ++i;  // its value
+      continue;
+    }
+    if (word.starts_with("-")) continue;
+    std::vector<std::string_view> names;
+    for (const CLI::App* command : app.get_subcommands({})) {
+      if (command->get_name() == word) return std::nullopt;
+      names.push_back(command->get_name());
+    }
+    std::string message = fmt::format("\"{}\" is not a command", word);
+    if (const std::string_view closest = omega::closest_name(word, names); !closest.empty()) {
+      message += fmt::format("; did you mean \"{}\"?", closest);
+    }
+    return message +
+           fmt::format("\ncommands: {} (omegactl --help tells more)", fmt::join(names, ", "));
+  }
+  return std::nullopt;
+}
+
+/// A rate in messages per second: positive and finite, said plainly (CLI11's
+/// PositiveNumber prints the range up to the largest double).
+const CLI::Validator kMessageRate(
+    [](const std::string& text) -> std::string {
+      try {
+        std::size_t used = 0;
+        const double value = std::stod(text, &used);
+        if (used == text.size() && value > 0.0 && std::isfinite(value)) return {};
+      } catch (const std::exception&) {
+      }
+      return fmt::format("{} is not a rate: give messages per second, a number above 0 (e.g. 10)",
+                         text);
+    },
+    "MSG/S");
 
 struct WatchOptions {
   double rate_hz = 0.0;  ///< 0: every pair
@@ -110,9 +158,11 @@ int command_watch(const std::string& socket, const WatchOptions& options) {
     if (message.is_discarded() || !message.is_object()) continue;
     const std::string cls = message.value("class", "");
     if (cls == "ERROR") {
+      // The daemon refused the watch (a rate above output.max_rate_hz, say)
+      // or the status poll: nothing more will come that this command can use.
       std::fprintf(stderr, "%somegad: %s\n", live ? "\n\n" : "",
                    message.value("message", "").c_str());
-      continue;
+      return 1;
     }
     if (cls == "STATUS") {
       pair_rate = message.value("sampling", json::object()).value("measured_rate_hz", 0.0);
@@ -150,6 +200,9 @@ int command_watch(const std::string& socket, const WatchOptions& options) {
 int main(int argc, char** argv) {
   CLI::App app{"omegactl: talk to omegad, the angular-rate daemon"};
   app.require_subcommand(1);
+  // --socket may come after the command too ("omegactl status -s SOCK"):
+  // each command passes what it does not know to this one.
+  app.fallthrough();
   std::string socket = omega::ctl::default_socket_path();
   app.add_option("-s,--socket", socket,
                  "omegad's socket (default: $OMEGAD_SOCKET or /run/omegad/omegad.sock)");
@@ -163,7 +216,7 @@ int main(int argc, char** argv) {
   WatchOptions watch_options;
   auto* watch = app.add_subcommand("watch", "A live view of omega; Ctrl-C stops");
   watch->add_option("-r,--rate", watch_options.rate_hz, "Messages per second (default: every pair)")
-      ->check(CLI::PositiveNumber);
+      ->check(kMessageRate);
   watch->add_flag("--raw", watch_options.raw, "Ask for the raw pair too (shown with --json)");
   watch->add_flag("--json", watch_options.json, "Pass the JSON lines through, for scripts");
   watch->add_option("-n,--count", watch_options.count, "Stop after this many OMEGA messages")
@@ -176,6 +229,10 @@ int main(int argc, char** argv) {
   omega::ctl::RecordCommand record(app);
   omega::ctl::ReplayCommand replay(app);
   omega::ctl::SimulateCommand simulate(app);
+  if (const auto problem = unknown_command(app, argc, argv)) {
+    std::fprintf(stderr, "omegactl: %s\n", problem->c_str());
+    return 2;
+  }
   CLI11_PARSE(app, argc, argv);
 
   std::signal(SIGINT, on_stop_signal);

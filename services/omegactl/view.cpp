@@ -62,8 +62,8 @@ std::string format_status(const json& s) {
                      number_or(a, "timeouts")));
   }
   if (const json& j = s.value("tick_interval_error_ns", json::object()); !j.empty()) {
-    line("tick spacing", fmt::format("off the period by: median {}, p99 {}, max {}",
-                                     us(j, "median"), us(j, "p99"), us(j, "max")));
+    line("ticks", fmt::format("spaced off the period by: median {}, p99 {}, max {}",
+                              us(j, "median"), us(j, "p99"), us(j, "max")));
   }
   if (const json& k = s.value("skew_ns", json::object()); !k.empty()) {
     line("skew", fmt::format("sensor 2 read after sensor 1: median {}, p99 {}, max {}",

@@ -386,6 +386,15 @@ void read_realtime(const toml::table* t, RealtimeConfig& c, Errors& e) {
 void read_server(const toml::table* t, ServerConfig& c, Errors& e) {
   TableReader r(t, "server", e);
   r.string("socket", c.socket, false);
+  // Checked here, with the key's own errors, so it is reported with every
+  // other problem of the file (cross-checks wait for a file without errors).
+  if (c.socket.size() > kMaxSocketPath) {
+    const toml::node* node = t != nullptr ? t->get("socket") : nullptr;
+    e.add(node != nullptr ? node->source() : toml::source_region{}, "server.socket",
+          fmt::format("a path of {} characters given; allowed: at most {} (the limit of a Unix "
+                      "socket address); choose a shorter path",
+                      c.socket.size(), kMaxSocketPath));
+  }
   read_socket_mode(r, c.socket_mode);
   r.string("socket_group", c.socket_group);
   r.integer("max_clients", c.max_clients, 1, 1024, " connections");
@@ -572,12 +581,6 @@ void cross_check(const toml::table& root, const Config& c, Errors& e) {
         "\"gpio-in\" given with sensors.source = \"simulated\"; allowed: \"gpio-out\" (drives the "
         "simulated FSYNC line) or \"timer\": nothing produces input edges in simulation");
   }
-  if (c.server.socket.size() > kMaxSocketPath) {
-    add("server", "socket",
-        fmt::format("a path of {} characters given; allowed: at most {} (the limit of a Unix "
-                    "socket address); choose a shorter path",
-                    c.server.socket.size(), kMaxSocketPath));
-  }
   if (c.record.reference == RecordReference::kTruth &&
       c.sensors.source != SensorSource::kSimulated) {
     add("record", "reference",
@@ -636,6 +639,19 @@ ConfigResult parse_config(std::string_view text, const std::string& name) {
 }
 
 ConfigResult load_config(const std::filesystem::path& file) {
+  // An ifstream opens a directory without complaint and reads nothing from
+  // it: an empty file, all defaults, which is not what was asked.
+  std::error_code status_error;
+  const auto status = std::filesystem::status(file, status_error);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    return ConfigResult{
+        std::nullopt,
+        {ConfigError{file.string(), 0, 0, "(file)",
+                     fmt::format("is {}, not a configuration file; pass a TOML file with "
+                                 "--config (e.g. /etc/omegad/omegad.toml)",
+                                 std::filesystem::is_directory(status) ? "a directory"
+                                                                       : "not a regular file")}}};
+  }
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     const int err = errno;

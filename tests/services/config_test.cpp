@@ -128,6 +128,17 @@ TEST(Config, AResidualOfZeroIsRefusedWithWhatItMeans) {
                                "left after calibration"));
 }
 
+TEST(Config, ATooLongSocketIsReportedWithTheOtherProblems) {
+  const std::string text =
+      "[server]\nsocket = \"/" + std::string(120, 's') + "\"\n[filter]\norder = 12\n";
+  const ConfigResult result = parse_config(text, "s.toml");
+  ASSERT_FALSE(result.config.has_value());
+  ASSERT_EQ(result.errors.size(), 2u);
+  EXPECT_THAT(result.errors[0].to_string(),
+              HasSubstr("s.toml:2:10: server.socket: a path of 121 characters given"));
+  EXPECT_THAT(result.errors[1].to_string(), HasSubstr("filter.order: 12 given"));
+}
+
 TEST(Config, ClockSourceTakesTheDriversNamesAndTheOldSpelling) {
   for (const NamedValue<ClockSource>& entry : kClockSourceNames) {
     const std::string text = "[sensors]\nclock_source = \"" + std::string(entry.name) + "\"\n";

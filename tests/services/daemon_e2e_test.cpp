@@ -546,6 +546,13 @@ TEST_F(SimDaemon, OmegactlStatusGetAndWatch) {
     omegas += m["class"] == "OMEGA" ? 1 : 0;
   }
   EXPECT_EQ(omegas, 10);
+  // A rate above output.max_rate_hz (200 here) is refused by the daemon:
+  // the command says why and ends, rather than waiting for what will not come.
+  s = run_program({OMEGACTL_BINARY, "watch", "--json", "--rate", "500", "-s", daemon_->socket()},
+                  out, err);
+  EXPECT_EQ(s.code, 1);
+  EXPECT_THAT(read_file(err), HasSubstr("omegad: "));
+  EXPECT_THAT(read_file(err), HasSubstr("200"));
 }
 
 /// Each of these runs its own daemon.
@@ -641,6 +648,10 @@ TEST_F(OwnDaemon, ConfigErrorsNameFileLineKeyAndValue) {
     EXPECT_EQ(s.code, 0) << shipped << ": " << read_file(err);
     EXPECT_THAT(read_file(out), HasSubstr(": OK ("));
   }
+  // A directory is not a configuration file, and not "all defaults".
+  s = run_program({OMEGAD_BINARY, "--check-config", dir_.path().string()}, out, err);
+  EXPECT_EQ(s.code, 1);
+  EXPECT_THAT(read_file(err), HasSubstr("is a directory, not a configuration file"));
   // A rate the bus cannot carry is refused before anything is touched.
   write_file(
       bad, SimConfig().set("sampling", "rate_hz", 1000).set("output", "max_rate_hz", 1000).text());
@@ -658,6 +669,34 @@ TEST_F(OwnDaemon, OmegactlExplainsAMissingDaemon) {
   EXPECT_THAT(read_file(err),
               HasSubstr("cannot connect to " + missing +
                         ": no such file; is omegad running? systemctl status omegad"));
+}
+
+TEST_F(OwnDaemon, OmegactlNamesAnEverydayMistake) {
+  const std::string out = dir_.file("out");
+  const std::string err = dir_.file("err");
+  const std::string missing = dir_.file("nobody.sock");
+  // --socket after the command, as after it in docs/recording.md.
+  ExitStatus s = run_program({OMEGACTL_BINARY, "status", "-s", missing}, out, err);
+  EXPECT_EQ(s.code, 1);
+  EXPECT_THAT(read_file(err), HasSubstr("cannot connect to " + missing + ": no such file"));
+  // Its own version, even with no daemon to ask.
+  s = run_program({OMEGACTL_BINARY, "version", "--socket", missing}, out, err);
+  EXPECT_EQ(s.code, 1);
+  EXPECT_THAT(read_file(out), ::testing::StartsWith("omegactl "));
+  // A plain file given as the socket is not a socket left over by a daemon.
+  const std::string plain = dir_.file("plain.txt");
+  write_file(plain, "not a socket\n");
+  s = run_program({OMEGACTL_BINARY, "--socket", plain, "get"}, out, err);
+  EXPECT_EQ(s.code, 1);
+  EXPECT_THAT(read_file(err), HasSubstr(plain + ": it is a file, not a socket; check --socket"));
+  // A misspelt command, and a rate below zero.
+  s = run_program({OMEGACTL_BINARY, "gett"}, out, err);
+  EXPECT_EQ(s.code, 2);
+  EXPECT_THAT(read_file(err), HasSubstr("\"gett\" is not a command; did you mean \"get\"?"));
+  s = run_program({OMEGACTL_BINARY, "watch", "--rate", "-3", "-s", missing}, out, err);
+  EXPECT_NE(s.code, 0);
+  EXPECT_THAT(read_file(err), HasSubstr("-3 is not a rate: give messages per second"));
+  EXPECT_THAT(read_file(err), ::testing::Not(HasSubstr("e+308")));
 }
 
 TEST_F(OwnDaemon, RunSimScriptShowsTheSwingAndCtrlCStopsBoth) {
