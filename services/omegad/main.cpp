@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -36,9 +37,12 @@ int check_config(const std::string& file) {
   }
   try {
     const omega::service::RigPlan plan = omega::service::plan_rig(*result.config);
-    std::printf("%s: OK (%s sensors, %d pairs/s of at most %.0f on this bus)\n", file.c_str(),
+    // Rounded down, as the refusal of a rate that does not fit names it: the
+    // rate is a whole number and must not exceed the ceiling.
+    std::printf("%s: OK (%s sensors, %d pairs/s of at most %d on this bus)\n", file.c_str(),
                 std::string(omega::service::to_string(result.config->sensors.source)).c_str(),
-                result.config->sampling.rate_hz, plan.timing.max_pair_rate_hz);
+                result.config->sampling.rate_hz,
+                static_cast<int>(std::floor(plan.timing.max_pair_rate_hz)));
   } catch (const omega::service::RigError& error) {
     std::fprintf(stderr, "%s: %s\n", file.c_str(), error.what());
     return 1;
