@@ -20,7 +20,6 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
-#include <thread>
 
 #include "omega/estimators.hpp"
 #include "omega/units.hpp"
@@ -750,7 +749,7 @@ std::optional<CalibrationRecord> read_base_record(const std::string& path,
   return base;
 }
 
-/// SIGHUP to omegad, then its STATUS until the reload shows; prints the result.
+/// Asks omegad to reload (its reload request) and prints how it went.
 bool reload_daemon(const std::string& socket, const json& status, const std::string& written) {
   const json& calibration = status.value("calibration", json::object());
   const std::string configured = calibration.value("file", "");
@@ -762,38 +761,21 @@ bool reload_daemon(const std::string& socket, const json& status, const std::str
         configured.c_str(), written.c_str(), written.c_str());
     return false;
   }
-  if (!status.contains("pid")) {
+  json result;
+  try {
+    result = request_reload(socket);
+  } catch (const std::exception& error) {
     std::printf(
-        "omegad does not report its pid; reload it by hand: sudo systemctl reload omegad\n");
+        "omegad could not be asked to reload (%s); reload it with sudo systemctl reload "
+        "omegad\n",
+        error.what());
     return false;
   }
-  const auto pid = status["pid"].get<pid_t>();
-  const std::string before =
-      calibration.value("last_reload", json::object()).value("time", std::string());
-  if (kill(pid, SIGHUP) != 0) {
-    const int err = errno;
-    std::printf(
-        "cannot signal omegad (pid %d): %s; reload it with sudo systemctl reload omegad "
-        "(or sudo kill -HUP %d)\n",
-        static_cast<int>(pid), std::strerror(err), static_cast<int>(pid));
-    return false;
+  if (result.value("ok", false)) {
+    std::printf("omegad reloaded: %s\n", result.value("message", "").c_str());
+    return true;
   }
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  while (std::chrono::steady_clock::now() < deadline) {
-    const json now = request_status(socket);
-    const json last = now.value("calibration", json::object()).value("last_reload", json::object());
-    if (last.value("time", std::string()) != before && last.contains("ok")) {
-      if (last.value("ok", false)) {
-        std::printf("omegad reloaded: %s\n", last.value("message", "").c_str());
-        return true;
-      }
-      std::printf("omegad refused the new file: %s\n", last.value("message", "").c_str());
-      return false;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  std::printf("omegad (pid %d) did not report a reload within 5 s; check omegactl status\n",
-              static_cast<int>(pid));
+  std::printf("omegad refused the new file: %s\n", result.value("message", "").c_str());
   return false;
 }
 

@@ -126,4 +126,11 @@ Reply await_class(Connection& connection, std::string_view cls, int timeout_ms,
                   connection.path(), timeout_ms));
 }
 
+nlohmann::json request_reload(const std::string& socket) {
+  Connection connection(socket);
+  await_class(connection, "VERSION", kReplyTimeoutMs);
+  connection.send_line(R"({"cmd":"reload"})");
+  return await_class(connection, "RELOAD", kReplyTimeoutMs).message;
+}
+
 }  // namespace omega::ctl

@@ -60,4 +60,9 @@ inline constexpr int kReplyTimeoutMs = 3000;
 Reply await_class(Connection& connection, std::string_view cls, int timeout_ms,
                   const volatile std::sig_atomic_t* stop = nullptr);
 
+/// Asks the daemon on `socket` to reload its calibration file (the reload
+/// request, docs/protocol.md) and returns its RELOAD reply: "ok", "message",
+/// "time". Throws as await_class does, e.g. when the daemon refuses.
+nlohmann::json request_reload(const std::string& socket);
+
 }  // namespace omega::ctl

@@ -119,6 +119,17 @@ const CLI::Validator kMessageRate(
     },
     "MSG/S");
 
+int command_reload(const std::string& socket) {
+  const json result = omega::ctl::request_reload(socket);
+  const std::string message = result.value("message", "");
+  if (result.value("ok", false)) {
+    std::printf("omegad reloaded: %s\n", message.c_str());
+    return 0;
+  }
+  std::fprintf(stderr, "omegactl: omegad did not reload: %s\n", message.c_str());
+  return 1;
+}
+
 struct WatchOptions {
   double rate_hz = 0.0;  ///< 0: every pair
   bool raw = false;
@@ -224,6 +235,8 @@ int main(int argc, char** argv) {
   watch->add_option("--range", watch_options.range_degps, "Bar full scale in deg/s (default: auto)")
       ->check(CLI::PositiveNumber);
   auto* version = app.add_subcommand("version", "omegactl's and omegad's versions");
+  auto* reload = app.add_subcommand(
+      "reload", "Have omegad load its calibration.file again (as systemctl reload omegad does)");
   omega::ctl::CalibrateCommand calibrate(app);
   omega::ctl::PlotCommand plot(app);
   omega::ctl::RecordCommand record(app);
@@ -243,6 +256,7 @@ int main(int argc, char** argv) {
     if (*get) return command_get(socket, raw_json);
     if (*watch) return command_watch(socket, watch_options);
     if (*version) return command_version(socket);
+    if (*reload) return command_reload(socket);
     if (record.selected()) return record.run(socket);
     if (replay.selected()) return replay.run();
     if (simulate.selected()) return simulate.run();

@@ -75,7 +75,9 @@ class Daemon {
   bool start_up();
   bool load_initial_calibration(CalibrationSet& set);
   void post_wanted_calibration();
-  void reload_calibration();
+  /// `cause` names who asked ("SIGHUP", or the client) in the log.
+  void reload_calibration(std::string_view cause);
+  [[nodiscard]] nlohmann::ordered_json last_reload_json() const;
   void on_signal();
   void housekeeping(MonoNs now);
   void watchdog(MonoNs now);
@@ -244,6 +246,10 @@ bool Daemon::start_up() {
   server_ = std::make_unique<Server>(
       options, *publisher_, [this] { return status_json(); }, log_);
   server_->listen_on(socket_->release_fd());
+  server_->on_reload([this] {
+    reload_calibration("reload request");
+    return last_reload_json();
+  });
 
   sigset_t mask;
   sigemptyset(&mask);
@@ -295,14 +301,14 @@ bool Daemon::load_initial_calibration(CalibrationSet& set) {
   return false;
 }
 
-void Daemon::reload_calibration() {
+void Daemon::reload_calibration(std::string_view cause) {
   notifier_.reloading();
   last_reload_.attempted = true;
   last_reload_.time = utc_now();
   if (config_.calibration.file.empty()) {
     last_reload_.ok = false;
     last_reload_.message = "no calibration.file configured; nothing to reload";
-    log_->warn("SIGHUP: {}", last_reload_.message);
+    log_->warn("{}: {}", cause, last_reload_.message);
   } else {
     CalibrationLoad load = load_calibration_file(config_.calibration.file, config_);
     if (load.set) {
@@ -314,15 +320,19 @@ void Daemon::reload_calibration() {
       last_reload_.message =
           fmt::format("loaded {} ({}, created {}, digest {})", load.identity.file,
                       load.identity.method, load.identity.created_utc, load.identity.digest);
-      log_->info("SIGHUP: calibration {}", last_reload_.message);
+      log_->info("{}: calibration {}", cause, last_reload_.message);
       post_wanted_calibration();
     } else {
       last_reload_.ok = false;
       last_reload_.message = load.error + "; keeping the previous calibration";
-      log_->error("SIGHUP: {}", last_reload_.message);
+      log_->error("{}: {}", cause, last_reload_.message);
     }
   }
   notifier_.ready(status_line());
+}
+
+nlohmann::ordered_json Daemon::last_reload_json() const {
+  return {{"ok", last_reload_.ok}, {"message", last_reload_.message}, {"time", last_reload_.time}};
 }
 
 void Daemon::post_wanted_calibration() {
@@ -341,7 +351,7 @@ void Daemon::on_signal() {
                    info.ssi_pid);
         server_->stop();
         break;
-      case SIGHUP: reload_calibration(); break;
+      case SIGHUP: reload_calibration("SIGHUP"); break;
       default: break;
     }
   }
@@ -535,8 +545,7 @@ ordered_json Daemon::status_json() const {
     calibration["loaded_utc"] = calibration_.loaded_utc;
   }
   if (last_reload_.attempted) {
-    calibration["last_reload"] = {
-        {"ok", last_reload_.ok}, {"message", last_reload_.message}, {"time", last_reload_.time}};
+    calibration["last_reload"] = last_reload_json();
   }
   s["calibration"] = calibration;
   if (recorder_) {

@@ -10,7 +10,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr std::string_view kCommands = "version, status, get, watch, unwatch";
+constexpr std::string_view kCommands = "version, status, get, watch, unwatch, reload";
 
 std::string quoted(const json& value) {
   std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
@@ -85,12 +85,13 @@ RequestParse parse_request(std::string_view line, double max_rate_hz) {
   }
   const std::string cmd = cmd_it->get<std::string>();
   Request out;
-  if (cmd == "version" || cmd == "status" || cmd == "get" || cmd == "unwatch") {
+  if (cmd == "version" || cmd == "status" || cmd == "get" || cmd == "unwatch" || cmd == "reload") {
     if (auto error = unknown_keys(request, cmd, {})) return fail(*error);
-    out.kind = cmd == "version"  ? Request::Kind::kVersion
-               : cmd == "status" ? Request::Kind::kStatus
-               : cmd == "get"    ? Request::Kind::kGet
-                                 : Request::Kind::kUnwatch;
+    out.kind = cmd == "version"   ? Request::Kind::kVersion
+               : cmd == "status"  ? Request::Kind::kStatus
+               : cmd == "get"     ? Request::Kind::kGet
+               : cmd == "unwatch" ? Request::Kind::kUnwatch
+                                  : Request::Kind::kReload;
     return RequestParse{out, {}};
   }
   if (cmd == "watch") {

@@ -28,7 +28,7 @@ inline constexpr int kProtocolVersion = 1;
 inline constexpr std::size_t kMaxRequestBytes = 4096;
 
 struct Request {
-  enum class Kind : std::uint8_t { kVersion, kStatus, kGet, kWatch, kUnwatch };
+  enum class Kind : std::uint8_t { kVersion, kStatus, kGet, kWatch, kUnwatch, kReload };
   Kind kind = Kind::kVersion;
   std::optional<double> rate_hz;  ///< watch: absent means every pair
   bool raw = false;               ///< watch: add the raw pair to each OMEGA

@@ -373,6 +373,7 @@ void Server::handle_request(Client& client, const Request& request) {
       client.watching = false;
       reply(client, "{\"class\":\"WATCH\",\"enable\":false}\n");
       return;
+    case Request::Kind::kReload: reload(client); return;
   }
 }
 
@@ -541,6 +542,28 @@ void Server::count_clients() {
     ++stats_.connected;
     if (client->watching) ++stats_.watching;
   }
+}
+
+void Server::reload(Client& client) {
+  if (!reload_) {
+    reply(client, encode_error("this server has nothing to reload"));
+    return;
+  }
+  const MonoNs now = clock_ns(CLOCK_MONOTONIC);
+  if (last_reload_ns_ && now - *last_reload_ns_ < kMinReloadIntervalNs) {
+    reply(client, encode_error(fmt::format(
+                      "a reload was done {} ms ago; ask again in a second (at most one reload "
+                      "per second)",
+                      (now - *last_reload_ns_) / 1'000'000)));
+    return;
+  }
+  last_reload_ns_ = now;
+  log_->info("{} asked for a reload", client.label);
+  nlohmann::ordered_json message;
+  message["class"] = "RELOAD";
+  const nlohmann::ordered_json result = reload_();
+  for (const auto& [key, value] : result.items()) message[key] = value;
+  reply(client, message.dump() + "\n");
 }
 
 std::string Server::status_message() {

@@ -16,6 +16,7 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -60,6 +61,12 @@ class Server {
   /// The daemon's part of STATUS; the server adds "clients" and "class".
   using StatusFn = std::function<nlohmann::ordered_json()>;
   using TimerFn = std::function<void(MonoNs now)>;
+  /// Reloads what a reload request reloads and says how it went: the RELOAD
+  /// message's fields ("ok", "message", "time"); the server adds "class".
+  using ReloadFn = std::function<nlohmann::ordered_json()>;
+  /// The least time between two reloads a client may ask: more is refused,
+  /// so one client in a loop cannot keep the daemon reading files.
+  static constexpr MonoNs kMinReloadIntervalNs = 1'000'000'000;
 
   Server(ServerOptions options, const Publisher& publisher, StatusFn status,
          std::shared_ptr<spdlog::logger> logger);
@@ -73,6 +80,9 @@ class Server {
   void add_fd(int fd, std::function<void()> on_readable);
   /// Calls fn about every period from the loop.
   void every(MonoNs period, TimerFn fn);
+  /// What a "reload" request runs, in the loop's thread; without one the
+  /// request is answered with an ERROR.
+  void on_reload(ReloadFn fn) { reload_ = std::move(fn); }
 
   /// Runs until stop(); then closes every client.
   void run();
@@ -100,6 +110,7 @@ class Server {
   void handle_line(Client& client, std::string_view line);
   void handle_request(Client& client, const Request& request);
   void bad_request(Client& client, std::string_view message);
+  void reload(Client& client);
   void reply(Client& client, std::string_view message);
   void flush(Client& client);
   void drain_publisher(MonoNs now);
@@ -115,6 +126,8 @@ class Server {
   ServerOptions options_;
   const Publisher& publisher_;
   StatusFn status_;
+  ReloadFn reload_;
+  std::optional<MonoNs> last_reload_ns_;
   std::shared_ptr<spdlog::logger> log_;
   RepeatLimiter repeats_;
   int epoll_fd_ = -1;

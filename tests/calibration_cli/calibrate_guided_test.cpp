@@ -5,7 +5,7 @@
 // procedures). Enter is read from a file, so the procedure runs unattended;
 // the simulated body turns on its own schedule, so some takes land on a turn
 // or on the wrong pose and must be refused. The maps written must be the ones
-// the simulator's error model implies, and omegad must load them on SIGHUP.
+// the simulator's error model implies, and omegad must load them when omegactl asks it to reload.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -68,7 +68,7 @@ CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
   EXPECT_EQ(code, 0) << transcript << daemon.log();
   EXPECT_THAT(transcript, HasSubstr("verdict: good")) << transcript;
   EXPECT_THAT(transcript, HasSubstr("omegad reloaded: loaded " + calibration));
-  EXPECT_THAT(daemon.log(), HasSubstr("SIGHUP: calibration loaded " + calibration));
+  EXPECT_THAT(daemon.log(), HasSubstr("reload request: calibration loaded " + calibration));
 
   // omegad applies it: STATUS says so, and it is still running.
   LineClient client(daemon.socket());

@@ -282,6 +282,42 @@ TEST(Reload, SighupReloadsTheCalibrationWithoutDroppingClients) {
   EXPECT_EQ(daemon.terminate().code, 0) << daemon.log();
 }
 
+TEST(Reload, AReloadRequestLoadsTheFileAndAnswersWithTheResult) {
+  TempDir dir;
+  const std::string file = dir.file("calibration.toml");
+  write_file(file, calibration_text(0.0, "rig A"));
+  DaemonProcess daemon(dir, SimConfig().set("calibration", "file", file).text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  LineClient control(daemon.socket());
+  control.read_json();
+
+  write_file(file, calibration_text(0.002, "rig A, recalibrated"));
+  const json taken = control.request(R"({"cmd":"reload"})", "RELOAD");
+  EXPECT_EQ(taken["ok"], true) << taken.dump();
+  EXPECT_THAT(taken["message"].get<std::string>(), HasSubstr("loaded " + file));
+  EXPECT_EQ(control.request(R"({"cmd":"status"})", "STATUS")["calibration"]["identity"],
+            "rig A, recalibrated");
+  EXPECT_THAT(daemon.log(), HasSubstr("asked for a reload"));
+
+  // A second at once is refused: a client in a loop cannot keep omegad reading.
+  const json again = control.request(R"({"cmd":"reload"})", "ERROR");
+  EXPECT_THAT(again["message"].get<std::string>(), HasSubstr("at most one reload per second"));
+
+  // omegactl reload, on a broken file: the old calibration stays, and it says so.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  write_file(file, "format_version = 1\nmethod = \"relative\"\ncreated_utc = yesterday\n");
+  const std::string out = dir.file("ctl.out");
+  const std::string err = dir.file("ctl.err");
+  const ExitStatus s =
+      run_program({OMEGACTL_BINARY, "reload", "--socket", daemon.socket()}, out, err);
+  EXPECT_EQ(s.code, 1);
+  EXPECT_THAT(read_file(err), HasSubstr("omegad did not reload: " + file + ":3"));
+  EXPECT_THAT(read_file(err), HasSubstr("keeping the previous calibration"));
+  EXPECT_EQ(control.request(R"({"cmd":"status"})", "STATUS")["calibration"]["identity"],
+            "rig A, recalibrated");
+  EXPECT_EQ(daemon.terminate().code, 0) << daemon.log();
+}
+
 TEST(Reload, CalibrationForAnotherRigIsRefusedAtStartup) {
   TempDir dir;
   const std::string file = dir.file("calibration.toml");

@@ -25,6 +25,7 @@ TEST(Request, EachCommandParses) {
   EXPECT_EQ(parse_request(R"({"cmd":"status"})", 1000).request->kind, Request::Kind::kStatus);
   EXPECT_EQ(parse_request(R"({"cmd":"get"})", 1000).request->kind, Request::Kind::kGet);
   EXPECT_EQ(parse_request(R"({"cmd":"unwatch"})", 1000).request->kind, Request::Kind::kUnwatch);
+  EXPECT_EQ(parse_request(R"({"cmd":"reload"})", 1000).request->kind, Request::Kind::kReload);
   const Request watch =
       *parse_request(R"( {"cmd":"watch","rate_hz":12.5,"raw":true} )", 1000).request;
   EXPECT_EQ(watch.kind, Request::Kind::kWatch);
@@ -41,7 +42,11 @@ TEST(Request, ErrorsSayWhatWasWrong) {
   EXPECT_THAT(error_of(R"({"command":"get"})"), HasSubstr("request has no \"cmd\" string"));
   EXPECT_THAT(
       error_of(R"({"cmd":"gte"})"),
-      HasSubstr("unknown cmd \"gte\"; cmd is one of: version, status, get, watch, unwatch"));
+      HasSubstr(
+          "unknown cmd \"gte\"; cmd is one of: version, status, get, watch, unwatch, reload"));
+  EXPECT_THAT(error_of(R"({"cmd":"reload","file":"/etc/shadow"})"),
+              HasSubstr("unknown key \"file\" for cmd \"reload\""))
+      << "a client names no file";
   EXPECT_THAT(error_of(R"({"cmd":"watch","rate":10})"),
               HasSubstr("unknown key \"rate\" for cmd \"watch\"; allowed keys: cmd, rate_hz, raw"));
   EXPECT_THAT(error_of(R"({"cmd":"get","rate_hz":10})"), HasSubstr("unknown key \"rate_hz\""));
