@@ -3,6 +3,7 @@
 # omega_service holds everything of the daemon but main(), so tests can drive
 # the configuration, protocol, publisher and server in-process too.
 add_subdirectory(published)
+add_subdirectory(protocol)
 add_subdirectory(recording)
 
 add_library(omega_service STATIC)
@@ -24,7 +25,7 @@ target_sources(omega_service PRIVATE
   omegad/sampler.cpp
   omegad/server.cpp)
 target_link_libraries(omega_service
-  PUBLIC omega_core omega_drivers omega_published omega_recording tomlplusplus::tomlplusplus spdlog::spdlog
+  PUBLIC omega_core omega_drivers omega_protocol omega_published omega_recording tomlplusplus::tomlplusplus spdlog::spdlog
          nlohmann_json::nlohmann_json PkgConfig::SYSTEMD Threads::Threads
   PRIVATE omega_warnings)
 
@@ -39,8 +40,8 @@ add_library(omegactl_commands STATIC
   omegactl/replay.cpp omegactl/simulate.cpp omegactl/view.cpp)
 target_include_directories(omegactl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(omegactl_commands
-  PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_core omega_published omega_recording
-         omega_service
+  PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_core omega_protocol omega_published
+         omega_recording
   PRIVATE omega_warnings)
 # omegactl plot runs this script: beside the binary in the build tree, in
 # share/omegad when installed (omegactl/plot.hpp says where it looks).

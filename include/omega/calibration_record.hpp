@@ -90,4 +90,9 @@ CalibrationRecord parse_calibration_toml(std::string_view text, std::string_view
 std::optional<std::string> configuration_mismatch(const CalibrationConfig& recorded,
                                                   const CalibrationConfig& running);
 
+/// FNV-1a, 64 bit, of a calibration file's bytes, as 16 hex digits: what
+/// STATUS and a recording's header call the file's digest, to tell two
+/// versions of one file apart.
+std::string fnv1a64_hex(std::string_view bytes);
+
 }  // namespace omega

@@ -3,17 +3,20 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "omega/calibration_record.hpp"
+#include "omega/units.hpp"
 #include "omegactl/connection.hpp"
-#include "omegad/calibration_file.hpp"
-#include "omegad/config.hpp"
-#include "omegad/recorder.hpp"
-#include "omegad/rig.hpp"
+#include "protocol/pipeline_json.hpp"
 #include "published/published.hpp"
 #include "recording/recorded_pair.hpp"
 #include "recording/writer.hpp"
@@ -28,56 +31,74 @@ void on_record_stop(int) {
   g_record_stop = 1;
 }
 
-/// The header: the pipeline's settings as the daemon builds them from its
-/// configuration (services/omegad/daemon.cpp), checked against what STATUS says.
-recording::RecordingHeader header_for(const service::Config& config, const json& status,
-                                      const std::string& config_file, const std::string& socket,
+/// The calibration the daemon has in effect, read from the file STATUS
+/// names and proven the same by its digest.
+CalibrationRecord calibration_in_effect(const json& calibration) {
+  const std::string file = calibration.value("file", "");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw std::runtime_error(fmt::format(
+        "the daemon uses the calibration {}, which cannot be read here: {}; record as a user "
+        "who can read it",
+        file, std::strerror(errno)));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string bytes = text.str();
+  const std::string digest = calibration.value("digest", "");
+  if (fnv1a64_hex(bytes) != digest) {
+    throw std::runtime_error(fmt::format(
+        "{} has changed since the daemon loaded it (digest {} here, {} in the daemon): reload "
+        "the daemon (omegactl reload) or restore the file, then record",
+        file, fnv1a64_hex(bytes), digest));
+  }
+  try {
+    return parse_calibration_toml(bytes, file);
+  } catch (const CalibrationError& error) {
+    throw std::runtime_error(
+        fmt::format("the daemon's calibration cannot be read here: {}", error.what()));
+  }
+}
+
+/// The header: the pipeline's settings as the daemon's STATUS gives them,
+/// and the calibration in effect, so a replay runs the daemon's pipeline.
+recording::RecordingHeader header_for(const json& status, const std::string& socket,
                                       const std::string& version,
                                       recording::ReferenceSource reference) {
-  const auto mismatch = [&](std::string_view what, const std::string& daemon,
-                            const std::string& file) {
+  recording::RecordingHeader h;
+  h.created_utc = recording::current_utc();
+  h.source = fmt::format("omegad {} on {}", version, socket);
+  h.simulated = status.value("source", "") == "simulated";
+  const json configuration = status.value("configuration", json::object());
+  const auto accel_range = parse_accel_range(configuration.value("accel_range", ""));
+  const auto gyro_range = parse_gyro_range(configuration.value("gyro_range", ""));
+  if (!accel_range || !gyro_range) {
     throw std::runtime_error(fmt::format(
-        "the daemon on {} runs with {} {}, but {} says {}: pass the daemon's own configuration "
-        "with --config",
-        socket, what, daemon, config_file, file));
-  };
-  const json sampling = status.value("sampling", json::object());
-  const int rate = sampling.value("rate_hz", 0);
-  if (rate != config.sampling.rate_hz) {
-    mismatch("sampling.rate_hz", std::to_string(rate), std::to_string(config.sampling.rate_hz));
+        "the daemon on {} does not say its accel_range and gyro_range; upgrade omegad", socket));
   }
-  const std::string kind = status.value("estimator", json::object()).value("kind", "");
-  if (kind != service::to_string(config.estimator.kind)) {
-    mismatch("estimator.kind", kind, std::string(service::to_string(config.estimator.kind)));
+  h.accel_range = *accel_range;
+  h.gyro_range = *gyro_range;
+  h.estimator_kind = status.value("estimator", json::object()).value("kind", "");
+  if (!recording::is_estimator_kind(h.estimator_kind)) {
+    throw std::runtime_error(
+        fmt::format("the daemon on {} names no estimator kind ({}); upgrade "
+                    "omegad",
+                    socket, h.estimator_kind));
   }
-  const std::string source = status.value("source", "");
-  if (source != service::to_string(config.sensors.source)) {
-    mismatch("sensors.source", source, std::string(service::to_string(config.sensors.source)));
-  }
-
+  PipelineConfig pipeline = protocol::pipeline_from_json(status.value("pipeline", json()));
   const json calibration = status.value("calibration", json::object());
-  service::CalibrationIdentity identity;
-  std::optional<CalibrationSet> set;
-  if (calibration.value("applied", false)) {
-    const std::string file = calibration.value("file", "");
-    service::CalibrationLoad load = service::load_calibration_file(file, config);
-    if (!load.set) {
-      throw std::runtime_error(fmt::format(
-          "the daemon uses the calibration {}, which cannot be read here: {}", file, load.error));
-    }
-    const std::string digest = calibration.value("digest", "");
-    if (load.identity.digest != digest) {
-      throw std::runtime_error(fmt::format(
-          "{} has changed since the daemon loaded it (digest {} here, {} in the daemon): reload "
-          "the daemon (systemctl reload omegad) or restore the file, then record",
-          file, load.identity.digest, digest));
-    }
-    identity = load.identity;
-    set = *load.set;
+  h.calibration_applied = calibration.value("applied", false);
+  if (h.calibration_applied) {
+    const CalibrationRecord record = calibration_in_effect(calibration);
+    pipeline.calibration = record.set;
+    h.calibration_file = calibration.value("file", "");
+    h.calibration_method = calibration.value("method", "");
+    h.calibration_created_utc = calibration.value("created_utc", "");
+    h.calibration_identity = calibration.value("identity", "");
+    h.calibration_digest = calibration.value("digest", "");
   }
-  recording::RecordingHeader h = service::recording_header(
-      config, identity, set ? &*set : nullptr,
-      fmt::format("omegad {} on {}, configuration {}", version, socket, config_file), reference);
+  recording::set_pipeline(h, pipeline);
+  h.reference = reference;
   // The daemon's own view of the simulation, as STATUS gave it.
   if (status.contains("simulation")) h.extra["simulation"] = status["simulation"].dump();
   return h;
@@ -148,8 +169,8 @@ RecordCommand::RecordCommand(CLI::App& app)
   command_->add_option("--seconds", seconds_, "Stop after this many seconds (default: Ctrl-C)")
       ->check(CLI::PositiveNumber);
   command_->add_option("-c,--config", config_,
-                       "The daemon's configuration file, for the pipeline's settings (default "
-                       "/etc/omegad/omegad.toml)");
+                       "Not needed: the settings come from the daemon (accepted, and ignored "
+                       "with a note)");
   command_
       ->add_option("--ref", reference_,
                    "ref_omega column: none, or gyro1 (sensor 1's gyro about the sign axis)")
@@ -164,14 +185,12 @@ bool RecordCommand::selected() const {
 int RecordCommand::run(const std::string& socket) {
   std::signal(SIGINT, on_record_stop);
   std::signal(SIGTERM, on_record_stop);
-  const service::ConfigResult loaded = service::load_config(config_);
-  if (!loaded.config) {
-    std::string message = fmt::format("cannot use {} for the recording's settings:", config_);
-    for (const auto& error : loaded.errors) message += "\n  " + error.to_string();
-    throw std::runtime_error(message + "\n(see docs/configuration.md; --config names the file)");
+  if (!config_.empty()) {
+    std::fprintf(stderr,
+                 "omegactl: note: --config %s is not read: the pipeline's settings come from the "
+                 "daemon's STATUS\n",
+                 config_.c_str());
   }
-  const service::Config& config = *loaded.config;
-
   Connection connection(socket);
   const json version = await_class(connection, "VERSION", kReplyTimeoutMs, &g_record_stop).message;
   connection.send_line(R"({"cmd":"status"})");
@@ -179,7 +198,7 @@ int RecordCommand::run(const std::string& socket) {
   const bool hardware_synchronous =
       status.value("trigger", json::object()).value("hardware_synchronous", false);
   const recording::RecordingHeader header =
-      header_for(config, status, config_, socket, version.value("release", "?"),
+      header_for(status, socket, version.value("release", "?"),
                  reference_ == "gyro1" ? recording::ReferenceSource::kGyro1
                                        : recording::ReferenceSource::kNone);
   recording::RecordingWriter writer(file_, header, force_);

@@ -22,7 +22,7 @@ class RecordCommand {
   CLI::App* command_;
   std::string file_;
   double seconds_ = 0.0;  ///< 0: until Ctrl-C
-  std::string config_ = "/etc/omegad/omegad.toml";
+  std::string config_;    ///< --config, no longer read
   std::string reference_ = "none";
   bool force_ = false;
 };

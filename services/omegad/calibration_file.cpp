@@ -15,15 +15,6 @@
 
 namespace omega::service {
 
-std::string fnv1a64_hex(std::string_view bytes) {
-  std::uint64_t hash = 0xcbf29ce484222325ULL;
-  for (const char c : bytes) {
-    hash ^= static_cast<unsigned char>(c);
-    hash *= 0x100000001b3ULL;
-  }
-  return fmt::format("{:016x}", hash);
-}
-
 CalibrationLoad load_calibration_file(const std::string& path, const Config& config) {
   CalibrationLoad load;
   load.identity.file = path;

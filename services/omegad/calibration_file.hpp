@@ -34,7 +34,4 @@ struct CalibrationLoad {
 /// (addresses, ranges, baseline) and for finite values.
 CalibrationLoad load_calibration_file(const std::string& path, const Config& config);
 
-/// FNV-1a, 64 bit, as 16 hex digits.
-std::string fnv1a64_hex(std::string_view bytes);
-
 }  // namespace omega::service

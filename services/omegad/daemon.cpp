@@ -22,6 +22,7 @@
 #include "omegad/rig.hpp"
 #include "omegad/sampler.hpp"
 #include "omegad/server.hpp"
+#include "protocol/pipeline_json.hpp"
 
 namespace omega::service {
 namespace {
@@ -474,6 +475,9 @@ ordered_json Daemon::status_json() const {
   s["configuration"] = {{"accel_range", to_string(config_.sensors.accel_range)},
                         {"gyro_range", to_string(config_.sensors.gyro_range)},
                         {"baseline_m", {baseline.x(), baseline.y(), baseline.z()}}};
+  // Every setting a client needs to run this pipeline on the same pairs
+  // (omegactl record); the calibration is the file "calibration" names.
+  s["pipeline"] = protocol::pipeline_json(daemon_pipeline_config(config_, CalibrationSet{}));
   s["sampling"] = {{"rate_hz", config_.sampling.rate_hz},
                    {"measured_rate_hz", pair_rate_hz_},
                    {"chip_rate_hz", config_.sensors.sample_rate_hz},

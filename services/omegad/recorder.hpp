@@ -29,7 +29,8 @@ namespace omega::service {
 
 /// The header of a recording of this daemon's pairs: the pipeline's settings
 /// as the daemon builds them from `config`, and the calibration in effect
-/// (`set` null: none applied). omegactl record writes the same header.
+/// (`set` null: none applied). omegactl record writes the same header from
+/// STATUS (protocol/pipeline_json.hpp).
 [[nodiscard]] recording::RecordingHeader recording_header(const Config& config,
                                                           const CalibrationIdentity& identity,
                                                           const CalibrationSet* set,

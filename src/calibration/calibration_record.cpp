@@ -638,4 +638,15 @@ std::optional<std::string> configuration_mismatch(const CalibrationConfig& recor
   return out;
 }
 
+std::string fnv1a64_hex(std::string_view bytes) {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (const char c : bytes) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 0x100000001b3ULL;
+  }
+  std::array<char, 17> hex{};
+  std::snprintf(hex.data(), hex.size(), "%016llx", static_cast<unsigned long long>(hash));
+  return std::string(hex.data(), 16);
+}
+
 }  // namespace omega

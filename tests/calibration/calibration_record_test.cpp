@@ -139,6 +139,13 @@ std::string where(const std::string& text, const std::string& needle, std::size_
   return "cal.toml:" + std::to_string(line_of(text, needle, from)) + ": ";
 }
 
+TEST(CalibrationRecord, DigestIsFnv1a64OfTheBytes) {
+  // The published FNV-1a 64 test vectors (Fowler, Noll, Vo).
+  EXPECT_EQ(fnv1a64_hex(""), "cbf29ce484222325");
+  EXPECT_EQ(fnv1a64_hex("a"), "af63dc4c8601ec8c");
+  EXPECT_EQ(fnv1a64_hex("foobar"), "85944171f73967e8");
+}
+
 TEST(CalibrationRecord, RoundTripsExactly) {
   const CalibrationRecord rec = example_record();
   const std::string text = write_calibration_toml(rec);

@@ -4,10 +4,12 @@
 // reproduced bit for bit. Before it the replay's filters started on the
 // first recorded pair, the daemon's long before, so those pairs are not
 // compared.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <bit>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -39,9 +41,10 @@ TEST(RecordE2e, ReplayReproducesTheDaemonsPublishedValuesBitForBit) {
   const std::string file = dir.file("live.csv");
   test::ExitStatus recorded;
   std::thread recorder([&] {
-    recorded = test::run_program({OMEGACTL_BINARY, "--socket", daemon.socket(), "record", file,
-                                  "--seconds", "4", "--config", dir.file("omegad.toml")},
-                                 dir.file("record.out"), dir.file("record.err"), 20000);
+    // No configuration file: the pipeline's settings come from STATUS.
+    recorded = test::run_program(
+        {OMEGACTL_BINARY, "record", file, "--seconds", "4", "--socket", daemon.socket()},
+        dir.file("record.out"), dir.file("record.err"), 20000);
   });
   std::map<std::uint64_t, json> published;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(8);
@@ -80,6 +83,40 @@ TEST(RecordE2e, ReplayReproducesTheDaemonsPublishedValuesBitForBit) {
   EXPECT_GE(compared, 300u);
   EXPECT_GE(with_omega, 200u);
   EXPECT_FALSE(::testing::Test::HasFailure()) << test::read_file(dir.file("record.out"));
+  daemon.terminate();
+}
+
+TEST(RecordE2e, TheCalibrationInEffectIsRecordedAndAChangedFileRefused) {
+  test::TempDir dir;
+  const std::string calibration = dir.file("calibration.toml");
+  test::write_file(calibration, test::calibration_text(0.02, "rig A"));
+  test::DaemonProcess daemon(dir, test::SimConfig().set("calibration", "file", calibration).text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  test::LineClient control(daemon.socket());
+  const json status = control.request(R"({"cmd":"status"})", "STATUS");
+
+  const std::string file = dir.file("calibrated.csv");
+  const test::ExitStatus recorded = test::run_program(
+      {OMEGACTL_BINARY, "record", file, "--seconds", "0.5", "--socket", daemon.socket()},
+      dir.file("record.out"), dir.file("record.err"), 20000);
+  ASSERT_EQ(recorded.code, 0) << test::read_file(dir.file("record.err"));
+  RecordingReader reader(file);
+  const RecordingHeader& h = reader.header();
+  EXPECT_TRUE(h.calibration_applied);
+  EXPECT_EQ(h.calibration_digest, status["calibration"]["digest"]);
+  EXPECT_EQ(h.calibration_identity, "rig A");
+  EXPECT_EQ(h.calibration.accel[1].offset, Vec3(0.02, 0.0, 0.0)) << "the file's maps, exactly";
+
+  // The file edited since the daemon loaded it: its maps are not the daemon's.
+  test::write_file(calibration, test::calibration_text(0.03, "rig A, edited"));
+  const test::ExitStatus refused =
+      test::run_program({OMEGACTL_BINARY, "record", dir.file("edited.csv"), "--seconds", "0.5",
+                         "--socket", daemon.socket()},
+                        dir.file("record.out"), dir.file("record.err"), 20000);
+  EXPECT_EQ(refused.code, 1);
+  EXPECT_THAT(test::read_file(dir.file("record.err")),
+              ::testing::HasSubstr(calibration + " has changed since the daemon loaded it"));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("edited.csv")));
   daemon.terminate();
 }
 

@@ -155,6 +155,16 @@ TEST_F(SimDaemon, StatusDescribesTheRig) {
   EXPECT_LE(s["skew_ns"]["median"].get<double>(), 1500e3);
   EXPECT_EQ(s["calibration"]["applied"], false);
   EXPECT_EQ(s["estimator"]["kind"], "fused");
+  // The pipeline's settings, as a client needs them to run it (sim.toml's).
+  const json& p = s["pipeline"];
+  EXPECT_EQ(p["sample_rate_hz"], 200.0);
+  EXPECT_EQ(p["filter_order"], 4);
+  EXPECT_EQ(p["filter_cutoff_hz"], 10.0);
+  EXPECT_EQ(p["sign_axis"], json::array({0.0, 1.0, 0.0}));
+  EXPECT_NEAR(p["accel_bias_sigma_mps2"].get<double>(), 5e-3 * 9.80665, 1e-12)
+      << "estimator.residual_bias_mg's default, in SI";
+  // DLPF_CFG 1's 184 Hz as a noise bandwidth (x pi/2), below the chips' 500 Hz Nyquist.
+  EXPECT_NEAR(p["accel_noise_bandwidth_hz"].get<double>(), 184.0 * M_PI / 2.0, 1e-9);
   EXPECT_GE(s["clients"]["connected"].get<int>(), 1);
   EXPECT_EQ(s["clients"]["max"], 64);
   EXPECT_EQ(s["simulation"]["release_deg"], 30.0);

@@ -1,5 +1,6 @@
 // Request parsing and OMEGA encoding: what the protocol document promises.
 #include "omegad/protocol.hpp"
+#include "protocol/pipeline_json.hpp"
 
 #include "allocation_counter.hpp"
 
@@ -180,6 +181,57 @@ TEST(Protocol, VersionAndError) {
   const json error = json::parse(encode_error("a \"quoted\" thing\n"));
   EXPECT_EQ(error["class"], "ERROR");
   EXPECT_EQ(error["message"], "a \"quoted\" thing\n");
+}
+
+TEST(PipelineJson, EverySettingReadsBackBitForBit) {
+  PipelineConfig config;
+  config.sample_rate_hz = 333.0;
+  config.filter_order = 6;
+  config.filter_cutoff_hz = 7.0 / 3.0;
+  config.baseline_m = Vec3(0.1, -0.2, 0.533);
+  config.sign_axis = Vec3(0.6, 0.8, 0.0);
+  AccelErrorModel& e = config.estimators.accel_errors;
+  e.noise_bandwidth_hz = 289.02652413026095;
+  e.bias_sigma_mps2 = 0.1 * kStandardGravity;
+  e.scale_sigma = 1.0 / 3.0;
+  e.misalignment_sigma_rad = 0.3 * kDegToRad;
+  config.max_gap_s = 0.125;
+  config.hold_on_tag_mismatch = false;
+  // Through the text, as a client reads it off the socket.
+  const std::string text = protocol::pipeline_json(config).dump();
+  const PipelineConfig back = protocol::pipeline_from_json(nlohmann::json::parse(text));
+  EXPECT_EQ(back.sample_rate_hz, config.sample_rate_hz);
+  EXPECT_EQ(back.filter_order, config.filter_order);
+  EXPECT_EQ(back.filter_cutoff_hz, config.filter_cutoff_hz);
+  EXPECT_EQ(back.baseline_m, config.baseline_m);
+  EXPECT_EQ(back.sign_axis, config.sign_axis);
+  const AccelErrorModel& b = back.estimators.accel_errors;
+  EXPECT_EQ(b.noise_bandwidth_hz, e.noise_bandwidth_hz);
+  EXPECT_EQ(b.bias_sigma_mps2, e.bias_sigma_mps2);
+  EXPECT_EQ(b.scale_sigma, e.scale_sigma);
+  EXPECT_EQ(b.misalignment_sigma_rad, e.misalignment_sigma_rad);
+  EXPECT_EQ(back.max_gap_s, config.max_gap_s);
+  EXPECT_EQ(back.hold_on_tag_mismatch, config.hold_on_tag_mismatch);
+}
+
+TEST(PipelineJson, AMissingOrWrongFieldIsNamed) {
+  nlohmann::json pipeline = protocol::pipeline_json(PipelineConfig{});
+  pipeline.erase("max_gap_s");
+  try {
+    (void)protocol::pipeline_from_json(pipeline);
+    ADD_FAILURE() << "a missing field must be refused";
+  } catch (const protocol::StatusError& error) {
+    EXPECT_THAT(error.what(), HasSubstr("STATUS pipeline has no \"max_gap_s\": the daemon is "
+                                        "older than this client"));
+  }
+  pipeline = protocol::pipeline_json(PipelineConfig{});
+  pipeline["sign_axis"] = {0, 1};
+  try {
+    (void)protocol::pipeline_from_json(pipeline);
+    ADD_FAILURE() << "a vector of two must be refused";
+  } catch (const protocol::StatusError& error) {
+    EXPECT_THAT(error.what(), HasSubstr("\"sign_axis\" is [0,1], not three numbers"));
+  }
 }
 
 }  // namespace
