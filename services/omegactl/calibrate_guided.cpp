@@ -1,0 +1,469 @@
+// The guided procedures against a running omegad (calibrate relative, six,
+// plane): poses taken from its raw watch stream, judged still, fitted,
+// written atomically, and the daemon asked to reload.
+#include "omegactl/calibrate.hpp"
+
+#include <fcntl.h>
+#include <fmt/chrono.h>
+#include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "omega/estimators.hpp"
+#include "omega/units.hpp"
+#include "omegactl/calibrate_detail.hpp"
+#include "omegactl/connection.hpp"
+
+namespace omega::ctl {
+namespace {
+
+using nlohmann::json;
+
+json request_status(const std::string& socket) {
+  Connection connection(socket);
+  await_class(connection, "VERSION", 3000);
+  connection.send_line(R"({"cmd":"status"})");
+  return await_class(connection, "STATUS", 3000).message;
+}
+
+Vec3 json_vec(const json& v) {
+  return Vec3(v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>());
+}
+
+/// What the daemon runs with, for the record and its later check.
+CalibrationRecord record_for(const json& status, Procedure procedure, const std::string& identity) {
+  CalibrationRecord record;
+  record.method = method_of(procedure);
+  record.created_utc = now_seconds();
+  const json& sensors = status.at("sensors");
+  for (std::size_t i = 0; i < 2; ++i) {
+    record.addresses[i] = static_cast<std::uint8_t>(
+        std::stoul(sensors.at(i).at("address").get<std::string>(), nullptr, 16));
+  }
+  record.configuration.identity = identity;
+  if (status.contains("configuration")) {
+    const json& c = status["configuration"];
+    record.configuration.accel_range = parse_accel_range(c.value("accel_range", ""));
+    record.configuration.gyro_range = parse_gyro_range(c.value("gyro_range", ""));
+    if (c.contains("baseline_m")) record.configuration.baseline_m = json_vec(c["baseline_m"]);
+  }
+  const double chip_rate = status.value("sampling", json::object()).value("chip_rate_hz", 0.0);
+  if (chip_rate > 0.0) record.configuration.sample_rate_hz = chip_rate;
+  return record;
+}
+
+/// The prompt for pose `index` (0-based) of a procedure.
+std::string pose_prompt(Procedure procedure, std::size_t index, std::size_t count) {
+  static constexpr std::array<std::string_view, 6> kSixNames{"+X", "-X", "+Y", "-Y", "+Z", "-Z"};
+  switch (procedure) {
+    case Procedure::kSixPosition:
+      return fmt::format(
+          "Pose {} of {}: set the body on a level surface with its {} axis (sensor 1's) "
+          "pointing straight up",
+          index + 1, count, kSixNames[index]);
+    case Procedure::kInPlane:
+      return fmt::format(
+          "Pose {} of {}: set the arm at {:+.0f} degrees in the sensors' X-Z plane (X along the "
+          "arm towards the pivot, 0 = horizontal)",
+          index + 1, count, kArticleArmAnglesDeg[index]);
+    case Procedure::kRelative:
+      return fmt::format(
+          "Pose {} of {}: turn the body to a new orientation (another face or edge down, at "
+          "least 20 degrees from the others)",
+          index + 1, count);
+  }
+  return {};
+}
+
+/// The expected direction of sensor 1's reading in a six-position pose.
+Vec3 six_up_axis(std::size_t index) {
+  Vec3 axis = Vec3::Zero();
+  axis(static_cast<int>(index / 2)) = index % 2 == 0 ? 1.0 : -1.0;
+  return axis;
+}
+
+/// Smallest angle between two accepted poses' gravity directions (relative).
+constexpr double kMinPoseAngleDeg = 15.0;
+/// A six-position pose whose reading is further than this from its axis is
+/// the wrong face.
+constexpr double kSixPoseToleranceDeg = 30.0;
+
+double angle_deg(const Vec3& a, const Vec3& b) {
+  const double c = a.normalized().dot(b.normalized());
+  return std::acos(std::clamp(c, -1.0, 1.0)) * kRadToDeg;
+}
+
+/// An in-plane pose out of the arm's plane by more than this is refused.
+constexpr double kInPlaneMaxTiltDeg = 10.0;
+
+/// Why sensor 1's reading is not in-plane pose `index`, or empty. The five
+/// angles are only 15 degrees apart, and an uncalibrated chip's reading can
+/// point a few degrees off: the pose must be nearest to the angle asked for.
+std::string in_plane_pose_problem(const Vec3& reading, std::size_t index) {
+  const double tilt = std::asin(std::clamp(reading.y() / reading.norm(), -1.0, 1.0)) * kRadToDeg;
+  if (std::abs(tilt) > kInPlaneMaxTiltDeg) {
+    return fmt::format(
+        "sensor 1 reads the arm {:.0f} degrees out of its X-Z plane; turn the body so that its Y "
+        "axis is level (along the pivot)",
+        std::abs(tilt));
+  }
+  const double arm_deg = std::atan2(reading.z(), reading.x()) * kRadToDeg;
+  const double asked = kArticleArmAnglesDeg[index];
+  for (const double other : kArticleArmAnglesDeg) {
+    if (std::abs(arm_deg - other) < std::abs(arm_deg - asked)) {
+      return fmt::format(
+          "sensor 1 reads the arm at {:+.0f} degrees, nearer {:+.0f} than the {:+.0f} asked for; "
+          "set the arm as the prompt says",
+          arm_deg, other, asked);
+    }
+  }
+  return {};
+}
+
+class PoseSampler {
+ public:
+  PoseSampler(const std::string& socket, int timeout_ms)
+      : connection_(socket), timeout_ms_(timeout_ms) {
+    await_class(connection_, "VERSION", 3000);
+  }
+
+  /// N fresh pairs, with a progress display.
+  PoseSamples take(std::size_t n, bool tty) {
+    connection_.send_line(R"({"cmd":"watch","raw":true})");
+    await_class(connection_, "WATCH", 3000);
+    PoseSamples samples;
+    std::size_t shown = 0;
+    if (!tty) std::printf("  sampling %zu pairs ...\n", n);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms_);
+    while (samples.accel[0].size() < n) {
+      if (std::chrono::steady_clock::now() > deadline) {
+        throw std::runtime_error(fmt::format(
+            "only {} of {} pairs arrived within {} ms; is omegad sampling? omegactl status",
+            samples.accel[0].size(), n, timeout_ms_));
+      }
+      const auto line = connection_.read_line(100);
+      if (!line) continue;
+      const json m = json::parse(*line, nullptr, false);
+      if (m.is_discarded() || m.value("class", "") != "OMEGA") continue;
+      const json flags = m.value("flags", json::array());
+      if (std::find(flags.begin(), flags.end(), "fault") != flags.end() || !m.contains("raw")) {
+        ++samples.faults;
+        continue;
+      }
+      const json& raw = m["raw"];
+      for (std::size_t s = 0; s < 2; ++s) {
+        samples.accel[s].push_back(json_vec(raw.at("accel").at(s)));
+        samples.gyro[s].push_back(json_vec(raw.at("gyro").at(s)));
+      }
+      const std::size_t got = samples.accel[0].size();
+      if (tty && (got * 40 / n != shown || got == n)) {
+        shown = got * 40 / n;
+        std::printf("\r  [%-40s] %zu/%zu", std::string(shown, '#').c_str(), got, n);
+        std::fflush(stdout);
+      }
+    }
+    if (tty) std::printf("\n");
+    // Stop the stream and drain what was queued before the stop, so the next
+    // pose starts on pairs taken after its Enter.
+    connection_.send_line(R"({"cmd":"unwatch"})");
+    for (;;) {
+      const json reply = await_class(connection_, "WATCH", 3000).message;
+      if (!reply.value("enable", true)) break;
+    }
+    return samples;
+  }
+
+ private:
+  Connection connection_;
+  int timeout_ms_;
+};
+
+struct AcceptedPose {
+  PoseMeans means;
+  Stillness stillness;
+};
+
+struct GyroBiasFit {
+  AffineMap map;     ///< `current` with its offset moved so that a still body reads zero
+  Vec3 bias_radps;   ///< the still reading through `current`, removed
+  FitReport report;  ///< residuals: each pose's corrected mean
+};
+
+/// Every accepted pose is a still body, so each gyro's true rate is zero (the
+/// earth's 0.004 deg/s is far below the chip's bias stability): the mean
+/// reading over the poses, through the map already in effect, is its bias.
+GyroBiasFit fit_still_gyro_bias(const AffineMap& current, const std::vector<AcceptedPose>& poses,
+                                std::size_t sensor) {
+  GyroBiasFit fit;
+  fit.bias_radps = Vec3::Zero();
+  for (const AcceptedPose& p : poses) fit.bias_radps += current.apply(p.means.gyro[sensor]);
+  fit.bias_radps /= static_cast<double>(poses.size());
+  fit.map = current;
+  fit.map.offset -= fit.bias_radps;
+  fit.report.method = CalibrationMethod::kStillGyroBias;
+  double sum = 0.0;
+  for (const AcceptedPose& p : poses) {
+    const Vec3 residual = fit.map.apply(p.means.gyro[sensor]);
+    fit.report.pose_residuals.push_back(residual);
+    sum += residual.squaredNorm();
+  }
+  fit.report.rms_residual = std::sqrt(sum / static_cast<double>(poses.size()));
+  return fit;
+}
+
+std::optional<CalibrationRecord> read_base_record(const std::string& path,
+                                                  const CalibrationRecord& fresh) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  CalibrationRecord base;
+  try {
+    base = parse_calibration_toml(text.str(), path);
+  } catch (const CalibrationError& error) {
+    std::printf("note: the existing %s is not used as a starting point: %s\n", path.c_str(),
+                error.what());
+    return std::nullopt;
+  }
+  if (base.addresses != fresh.addresses) {
+    std::printf("note: the existing %s is for other sensor addresses; starting from none\n",
+                path.c_str());
+    return std::nullopt;
+  }
+  if (const auto mismatch = configuration_mismatch(base.configuration, fresh.configuration)) {
+    std::printf(
+        "note: the existing %s was taken with another configuration (%s); starting "
+        "from none\n",
+        path.c_str(), mismatch->c_str());
+    return std::nullopt;
+  }
+  return base;
+}
+
+/// Asks omegad to reload (its reload request) and prints how it went.
+bool reload_daemon(const std::string& socket, const json& status, const std::string& written) {
+  const json& calibration = status.value("calibration", json::object());
+  const std::string configured = calibration.value("file", "");
+  std::error_code ec;
+  if (configured.empty() || !std::filesystem::equivalent(configured, written, ec)) {
+    std::printf(
+        "omegad was not told to reload: its calibration.file is \"%s\", not %s; set "
+        "calibration.file = \"%s\" in its configuration and restart it\n",
+        configured.c_str(), written.c_str(), written.c_str());
+    return false;
+  }
+  json result;
+  try {
+    result = request_reload(socket);
+  } catch (const std::exception& error) {
+    std::printf(
+        "omegad could not be asked to reload (%s); reload it with sudo systemctl reload "
+        "omegad\n",
+        error.what());
+    return false;
+  }
+  if (result.value("ok", false)) {
+    std::printf("omegad reloaded: %s\n", result.value("message", "").c_str());
+    return true;
+  }
+  std::printf("omegad refused the new file: %s\n", result.value("message", "").c_str());
+  return false;
+}
+
+}  // namespace
+
+int command_calibrate_guided(const std::string& socket, const GuidedOptions& options) {
+  // Ctrl-C must end the procedure even while it waits for Enter (omegactl's
+  // handler only sets a flag, and reads restart after it). Nothing is lost:
+  // the file is only ever replaced whole, at the end.
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  const bool tty = isatty(STDOUT_FILENO) != 0;
+  const json status = request_status(socket);
+  CalibrationRecord record = record_for(status, options.procedure, options.identity);
+  std::string output = options.output;
+  if (output.empty()) {
+    output = status.value("calibration", json::object()).value("file", "");
+    if (output.empty()) {
+      throw InputError(
+          "omegad has no calibration.file and no --output was given; pass --output FILE (and "
+          "set calibration.file = FILE in omegad's configuration so that it loads it)");
+    }
+  }
+  const std::size_t count = options.procedure == Procedure::kSixPosition ? 6
+                            : options.procedure == Procedure::kInPlane ? kArticleArmAnglesDeg.size()
+                                                                       : options.poses;
+  const std::optional<CalibrationRecord> base = read_base_record(output, record);
+  if (base) {
+    record.set = base->set;
+    record.accel_fits = base->accel_fits;
+    record.gyro_fits = base->gyro_fits;
+  }
+  std::printf(
+      "%s calibration of the sensors at 0x%02x/0x%02x, %zu poses of %zu pairs each; "
+      "the result goes to %s%s.\n"
+      "At each prompt press Enter when the body is still; type \"redo\" to take the "
+      "previous pose again.\n",
+      std::string(to_string(record.method)).c_str(), record.addresses[0], record.addresses[1],
+      count, options.samples, output.c_str(), base ? " (on top of its current calibration)" : "");
+
+  PoseSampler sampler(socket, options.timeout_ms);
+  std::vector<AcceptedPose> poses;
+  while (poses.size() < count) {
+    std::printf("%s, hold it still, then press Enter: ",
+                pose_prompt(options.procedure, poses.size(), count).c_str());
+    std::fflush(stdout);
+    std::string answer;
+    if (!std::getline(std::cin, answer)) {
+      throw InputError(
+          fmt::format("input closed before pose {} was taken; nothing written", poses.size() + 1));
+    }
+    if (!tty) std::printf("\n");
+    if (trim(answer) == "redo") {
+      if (!poses.empty()) {
+        poses.pop_back();
+        std::printf("  pose %zu discarded\n", poses.size() + 1);
+      }
+      continue;
+    }
+    const PoseSamples samples = sampler.take(options.samples, tty);
+    AcceptedPose pose{average_pose(samples), judge_stillness(samples)};
+    if (!pose.stillness.still) {
+      std::printf(
+          "  pose %zu rejected: %s; hold the body still and press Enter to take it "
+          "again\n",
+          poses.size() + 1, pose.stillness.reason.c_str());
+      continue;
+    }
+    const Vec3& reading = pose.means.accel[0];
+    if (options.procedure == Procedure::kSixPosition) {
+      const Vec3 up = six_up_axis(poses.size());
+      if (angle_deg(reading, up) > kSixPoseToleranceDeg) {
+        std::printf(
+            "  pose %zu rejected: sensor 1 reads gravity along (%.2f, %.2f, %.2f) g, "
+            "%.0f degrees from the axis asked for; turn the body as the prompt says\n",
+            poses.size() + 1, reading.x() / kG, reading.y() / kG, reading.z() / kG,
+            angle_deg(reading, up));
+        continue;
+      }
+    }
+    if (options.procedure == Procedure::kInPlane) {
+      const std::string wrong = in_plane_pose_problem(reading, poses.size());
+      if (!wrong.empty()) {
+        std::printf("  pose %zu rejected: %s\n", poses.size() + 1, wrong.c_str());
+        continue;
+      }
+    }
+    if (options.procedure == Procedure::kRelative) {
+      const auto similar = std::find_if(poses.begin(), poses.end(), [&](const AcceptedPose& p) {
+        return angle_deg(p.means.accel[0], reading) < kMinPoseAngleDeg;
+      });
+      if (similar != poses.end()) {
+        std::printf(
+            "  pose %zu rejected: within %.0f degrees of pose %zu; turn the body "
+            "further\n",
+            poses.size() + 1, kMinPoseAngleDeg,
+            static_cast<std::size_t>(similar - poses.begin()) + 1);
+        continue;
+      }
+    }
+    std::printf(
+        "  pose %zu accepted: sensor 1 (%.4f, %.4f, %.4f) g, scatter %.1f mg, %.2f "
+        "deg/s\n",
+        poses.size() + 1, reading.x() / kG, reading.y() / kG, reading.z() / kG,
+        pose.stillness.accel_std_g * 1e3, pose.stillness.gyro_std_degps);
+    poses.push_back(pose);
+  }
+
+  // The fits: one per sensor for six and plane (each into the body axes),
+  // one of sensor 2 into sensor 1 for relative.
+  Verdict worst = Verdict::kGood;
+  std::string worst_reason;
+  auto report_fit = [&](const CalibrationFit& fit, const std::string& label) {
+    const Judgement j = judge_fit(options.procedure, fit.report, poses.size());
+    std::fputs(format_fit(options.procedure, fit, j, label).c_str(), stdout);
+    if (static_cast<int>(j.verdict) > static_cast<int>(worst)) {
+      worst = j.verdict;
+      worst_reason = label + ": " + j.reason;
+    }
+  };
+  try {
+    if (options.procedure == Procedure::kRelative) {
+      std::vector<Vec3> s1;
+      std::vector<Vec3> s2;
+      for (const AcceptedPose& p : poses) {
+        s1.push_back(record.set.accel[0].apply(p.means.accel[0]));
+        s2.push_back(record.set.accel[1].apply(p.means.accel[1]));
+      }
+      const CalibrationFit fit = fit_relative_accel(s1, s2);
+      report_fit(fit, "sensor 2 into sensor 1's axes");
+      record.set = compose_relative_accel(record.set, fit.map);
+      record.accel_fits[1].push_back(fit.report);
+    } else {
+      for (std::size_t s = 0; s < 2; ++s) {
+        CalibrationFit fit;
+        if (options.procedure == Procedure::kSixPosition) {
+          SixPositionReadings r;
+          r.plus_x = poses[0].means.accel[s];
+          r.minus_x = poses[1].means.accel[s];
+          r.plus_y = poses[2].means.accel[s];
+          r.minus_y = poses[3].means.accel[s];
+          r.plus_z = poses[4].means.accel[s];
+          r.minus_z = poses[5].means.accel[s];
+          fit = fit_six_position_accel(r);
+        } else {
+          std::vector<Vec3> refs;
+          std::vector<Vec3> reads;
+          for (std::size_t k = 0; k < poses.size(); ++k) {
+            refs.push_back(in_plane_reference_mps2(kArticleArmAnglesDeg[k] * kDegToRad));
+            reads.push_back(poses[k].means.accel[s]);
+          }
+          fit = fit_in_plane(refs, reads);
+        }
+        report_fit(fit, fmt::format("sensor {}", s + 1));
+        record.set.accel[s] = fit.map;
+        record.accel_fits[s] = {fit.report};
+      }
+    }
+  } catch (const CalibrationError& error) {
+    std::printf("the fit is refused: %s\nnothing written; take the poses again\n", error.what());
+    return 2;
+  }
+  for (std::size_t s = 0; s < 2; ++s) {
+    const GyroBiasFit bias = fit_still_gyro_bias(record.set.gyro[s], poses, s);
+    std::printf(
+        "sensor %zu gyro: bias (%+.3f, %+.3f, %+.3f) deg/s removed, spread over the poses "
+        "%.3f deg/s (its scale needs a turntable: calibrate solve --method six)\n",
+        s + 1, bias.bias_radps.x() * kRadToDeg, bias.bias_radps.y() * kRadToDeg,
+        bias.bias_radps.z() * kRadToDeg, bias.report.rms_residual * kRadToDeg);
+    record.set.gyro[s] = bias.map;
+    record.gyro_fits[s].push_back(bias.report);
+  }
+  if (worst == Verdict::kRedo) {
+    std::printf("verdict: redo (%s)\nnothing written; take the poses again\n",
+                worst_reason.c_str());
+    return 2;
+  }
+  write_file_atomically(output, write_calibration_toml(record));
+  std::printf("verdict: %s; written %s atomically (the previous file, if any, is %s.bak)\n",
+              std::string(to_string(worst)).c_str(), output.c_str(), output.c_str());
+  if (options.reload && !reload_daemon(socket, status, output)) return 1;
+  return 0;
+}
+
+}  // namespace omega::ctl
