@@ -103,7 +103,7 @@ TEST(RecordE2e, TheCalibrationInEffectIsRecordedAndAChangedFileRefused) {
   RecordingReader reader(file);
   const RecordingHeader& h = reader.header();
   EXPECT_TRUE(h.calibration_applied);
-  EXPECT_EQ(h.calibration_digest, status["calibration"]["digest"]);
+  EXPECT_EQ(h.calibration_digest, status["calibration"]["digest"].get<std::string>());
   EXPECT_EQ(h.calibration_identity, "rig A");
   EXPECT_EQ(h.calibration.accel[1].offset, Vec3(0.02, 0.0, 0.0)) << "the file's maps, exactly";
 
