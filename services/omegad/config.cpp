@@ -145,22 +145,14 @@ class TableReader {
     out = value->get();
   }
 
+  /// A value by its name, for the choices the configuration alone defines;
+  /// an enum with a table of its own (omega/names.hpp) is read by named().
   template <typename E>
   void choice(std::string_view key, E& out,
               std::initializer_list<std::pair<std::string_view, E>> options) {
-    const toml::node* node = find(key);
-    if (node == nullptr) return;
-    std::vector<std::string_view> names;
-    for (const auto& [name, value] : options) names.push_back(name);
-    if (const auto* text = node->as_string()) {
-      for (const auto& [name, value] : options) {
-        if (text->get() == name) {
-          out = value;
-          return;
-        }
-      }
-    }
-    wrong(*node, key, fmt::format("one of \"{}\"", fmt::join(names, "\", \"")));
+    std::vector<NamedValue<E>> table;
+    for (const auto& [name, value] : options) table.push_back({value, name});
+    named(key, out, table);
   }
 
   /// A value by its name in the enum's own table (omega/names.hpp);
