@@ -127,6 +127,9 @@ class Daemon {
   AcquisitionCounters last_counters_{};
   std::uint64_t last_inconsistencies_ = 0;
   std::string faults_summary_ = "no faults";
+  /// STATUS "pipeline": the settings the sampler was built with, which no
+  /// reload changes (the calibration is reported apart).
+  ordered_json pipeline_status_;
 };
 
 int Daemon::run() {
@@ -194,6 +197,7 @@ bool Daemon::start_up() {
       static_cast<double>(plan_.timing.strobe_width_ns) / 1e3, plan_.timing.max_pair_rate_hz);
 
   const PipelineConfig pipeline = daemon_pipeline_config(config_, calibration);
+  pipeline_status_ = protocol::pipeline_json(pipeline);
   try {
     sampler_ = std::make_unique<Sampler>(config_, *rig_, pipeline, *publisher_);
   } catch (const std::invalid_argument& error) {
@@ -477,7 +481,7 @@ ordered_json Daemon::status_json() const {
                         {"baseline_m", {baseline.x(), baseline.y(), baseline.z()}}};
   // Every setting a client needs to run this pipeline on the same pairs
   // (omegactl record); the calibration is the file "calibration" names.
-  s["pipeline"] = protocol::pipeline_json(daemon_pipeline_config(config_, CalibrationSet{}));
+  s["pipeline"] = pipeline_status_;
   s["sampling"] = {{"rate_hz", config_.sampling.rate_hz},
                    {"measured_rate_hz", pair_rate_hz_},
                    {"chip_rate_hz", config_.sensors.sample_rate_hz},

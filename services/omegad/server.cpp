@@ -18,6 +18,15 @@
 namespace omega::service {
 namespace {
 
+/// A reply of class `cls` carrying `fields` ("class" first, as every
+/// message has it).
+nlohmann::ordered_json classed(std::string_view cls, const nlohmann::ordered_json& fields) {
+  nlohmann::ordered_json message;
+  message["class"] = cls;
+  for (const auto& [key, value] : fields.items()) message[key] = value;
+  return message;
+}
+
 constexpr std::uint64_t kStopId = 1;
 constexpr std::uint64_t kListenId = 2;
 constexpr std::uint64_t kExtraBase = 16;
@@ -559,20 +568,12 @@ void Server::reload(Client& client) {
   }
   last_reload_ns_ = now;
   log_->info("{} asked for a reload", client.label);
-  nlohmann::ordered_json message;
-  message["class"] = "RELOAD";
-  const nlohmann::ordered_json result = reload_();
-  for (const auto& [key, value] : result.items()) message[key] = value;
-  reply(client, message.dump() + "\n");
+  reply(client, classed("RELOAD", reload_()).dump() + "\n");
 }
 
 std::string Server::status_message() {
-  nlohmann::ordered_json message;
-  message["class"] = "STATUS";
-  if (status_) {
-    const nlohmann::ordered_json daemon = status_();
-    for (const auto& [key, value] : daemon.items()) message[key] = value;
-  }
+  nlohmann::ordered_json message =
+      classed("STATUS", status_ ? status_() : nlohmann::ordered_json::object());
   count_clients();
   message["clients"] = {{"connected", stats_.connected},
                         {"max", options_.max_clients},
