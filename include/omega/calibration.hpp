@@ -95,6 +95,14 @@ struct FitReport {
   double rms_residual = 0.0;
   /// Unit-free condition number of the design (see the header comment), >= 1.
   double condition_number = 1.0;
+  /// The offset's standard error per unit of noise on one pose's average:
+  /// sqrt of the offset's diagonal entry of (X^T X)^-1 for the design rows
+  /// [x_i, 1]. Six poses at +-X, +-Y, +-Z give 1/sqrt(6) = 0.41; poses that all
+  /// lean one way leave the offset and the matrix hard to tell apart and give
+  /// ten or more, whatever the condition number says. Times the pose noise (in
+  /// the readings' unit), it is how far the fitted offset may be off. 0 when
+  /// not computed (a report read back from a file).
+  double offset_noise_gain = 0.0;
   /// corrected - reference for each pose, in input order, same unit.
   std::vector<Vec3> pose_residuals;
 };
@@ -103,6 +111,14 @@ struct CalibrationFit {
   AffineMap map;
   FitReport report;
 };
+
+/// The unit direction u for the regressor of one more pose (a reading of
+/// magnitude RMS |x_i| along u) that would most reduce the offset's standard
+/// error of an affine fit with regressors `regressors`, among the 26
+/// directions of a cube's faces, edges and corners: where the poses so far
+/// are missing. Returns +Z when no candidate makes the offset observable
+/// (fewer than three poses, or none non-zero).
+[[nodiscard]] Vec3 most_informative_pose_direction(std::span<const Vec3> regressors);
 
 /// The general least-squares fit from N >= 4 known poses. references[i] is
 /// the true specific force (m/s^2) or rate (rad/s) in pose i, readings[i] the

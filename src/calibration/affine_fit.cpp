@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -237,23 +238,45 @@ struct AffineSolution {
   Mat3 linear;
   Vec3 offset;
   double condition_number;
+  double offset_noise_gain;
 };
+
+// The RMS magnitude of the regressors, which scales the design to unit-free.
+double rms_magnitude(std::span<const Vec3> x) {
+  double sum_sq = 0.0;
+  for (const Vec3& v : x) sum_sq += v.squaredNorm();
+  return std::sqrt(sum_sq / static_cast<double>(x.size()));
+}
+
+Eigen::MatrixXd scaled_design(std::span<const Vec3> x, double scale) {
+  Eigen::MatrixXd design(static_cast<Eigen::Index>(x.size()), 4);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    design.row(static_cast<Eigen::Index>(i)) << x[i].transpose() / scale, 1.0;
+  }
+  return design;
+}
+
+// sqrt([(D^T D)^-1]_33) from D's SVD D = U S V^T: (D^T D)^-1 = V S^-2 V^T.
+// Scaling the first three columns leaves the offset's entry unchanged.
+double offset_gain(const Eigen::JacobiSVD<Eigen::MatrixXd>& svd) {
+  const Eigen::VectorXd& s = svd.singularValues();
+  double sum = 0.0;
+  for (Eigen::Index k = 0; k < s.size(); ++k) {
+    const double v = svd.matrixV()(3, k);
+    sum += v * v / (s(k) * s(k));
+  }
+  return std::sqrt(sum);
+}
 
 // Least squares t_i = linear * x_i + offset over all poses, through an SVD of
 // the scaled design [x_i / s, 1] (never the normal equations, which would
 // square its condition number).
 AffineSolution solve_affine(std::span<const Vec3> x, std::span<const Vec3> t) {
-  const auto n = static_cast<Eigen::Index>(x.size());
-  double sum_sq = 0.0;
-  for (const Vec3& v : x) sum_sq += v.squaredNorm();
-  const double scale = std::sqrt(sum_sq / static_cast<double>(n));  // > 0 after check_spread
-
-  Eigen::MatrixXd design(n, 4);
-  Eigen::MatrixXd target(n, 3);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const auto at = static_cast<std::size_t>(i);
-    design.row(i) << x[at].transpose() / scale, 1.0;
-    target.row(i) = t[at].transpose();
+  const double scale = rms_magnitude(x);  // > 0 after check_spread
+  const Eigen::MatrixXd design = scaled_design(x, scale);
+  Eigen::MatrixXd target(design.rows(), 3);
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    target.row(static_cast<Eigen::Index>(i)) = t[i].transpose();
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(design, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const Eigen::MatrixXd solution = svd.solve(target);  // 4 x 3
@@ -261,6 +284,7 @@ AffineSolution solve_affine(std::span<const Vec3> x, std::span<const Vec3> t) {
   out.linear = solution.topRows(3).transpose() / scale;
   out.offset = solution.row(3).transpose();
   out.condition_number = svd.singularValues()(0) / svd.singularValues()(3);
+  out.offset_noise_gain = offset_gain(svd);
   return out;
 }
 
@@ -280,12 +304,15 @@ CalibrationFit fit(const FitSpec& spec, std::span<const Vec3> references,
     out.map.matrix = w.linear.inverse();
     out.map.offset = -out.map.matrix * w.offset;
     out.report.condition_number = w.condition_number;
+    // The sensor model's offset is -V^-1 b0: b0's error, mapped by V^-1 ~ I.
+    out.report.offset_noise_gain = w.offset_noise_gain;
   } else {
     // eq. 32: M = U A^T (A A^T)^-1 maps readings to references directly.
     const AffineSolution m = solve_affine(readings, references);
     out.map.matrix = m.linear;
     out.map.offset = m.offset;
     out.report.condition_number = m.condition_number;
+    out.report.offset_noise_gain = m.offset_noise_gain;
   }
   out.report.method = spec.method;
   out.report.pose_residuals.reserve(references.size());
@@ -322,6 +349,36 @@ CalibrationFit fit_six_position(const SixPositionReadings& readings, double magn
 }
 
 }  // namespace
+
+Vec3 most_informative_pose_direction(std::span<const Vec3> regressors) {
+  std::vector<Vec3> poses(regressors.begin(), regressors.end());
+  const double magnitude = poses.empty() ? 0.0 : rms_magnitude(poses);
+  if (!(magnitude > 0.0) || !std::isfinite(magnitude)) return Vec3::UnitZ();
+  poses.push_back(Vec3::Zero());
+  Vec3 best = Vec3::UnitZ();
+  double best_gain = std::numeric_limits<double>::infinity();
+  for (int i = -1; i <= 1; ++i) {
+    for (int j = -1; j <= 1; ++j) {
+      for (int k = -1; k <= 1; ++k) {
+        if (i == 0 && j == 0 && k == 0) continue;
+        const Vec3 u = Vec3(i, j, k).normalized();
+        poses.back() = u * magnitude;
+        // A candidate that leaves the design rank-deficient (too few poses,
+        // or all in one plane) leaves the offset unobserved: never the best.
+        const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled_design(poses, magnitude),
+                                                    Eigen::ComputeThinU | Eigen::ComputeThinV);
+        const Eigen::VectorXd& s = svd.singularValues();
+        if (s.size() < 4 || !(s(3) > 1e-9 * s(0))) continue;
+        const double gain = offset_gain(svd);
+        if (gain < best_gain) {
+          best_gain = gain;
+          best = u;
+        }
+      }
+    }
+  }
+  return best;
+}
 
 CalibrationFit fit_affine(std::span<const Vec3> references, std::span<const Vec3> readings,
                           FitModel model) {

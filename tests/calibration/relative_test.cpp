@@ -144,6 +144,64 @@ TEST(RelativeCalibration, ScatterWithNoiseOnBothSensorsMatchesThePrediction) {
   EXPECT_NEAR(residual_sq / kTrials / expected, 1.0, 0.1);
 }
 
+// Six poses whose gravity all lies within 35 degrees of sensor 1's +X (the
+// body only ever tilted about one face): a small residual, yet an offset
+// hard to tell from K.
+std::vector<Vec3> leaning_forces() {
+  std::vector<Vec3> f;
+  for (const Vec3& d : {Vec3(1.0, 0.6, 0.1), Vec3(1.0, -0.6, 0.2), Vec3(1.0, 0.1, 0.7),
+                        Vec3(1.0, -0.2, -0.6), Vec3(1.0, 0.4, -0.4), Vec3(1.0, 0.0, 0.0)}) {
+    f.push_back(d.normalized() * kStandardGravity);
+  }
+  return f;
+}
+
+TEST(RelativeCalibration, OffsetNoiseGainPredictsTheOffsetsScatter) {
+  // The six faces: (X^T X)^-1's offset entry is 1/6 whatever the magnitude.
+  const double g = kStandardGravity;
+  const std::vector<Vec3> faces{Vec3(g, 0, 0),  Vec3(-g, 0, 0), Vec3(0, g, 0),
+                                Vec3(0, -g, 0), Vec3(0, 0, g),  Vec3(0, 0, -g)};
+  EXPECT_NEAR(fit_relative_accel(faces, faces).report.offset_noise_gain, 1.0 / std::sqrt(6.0),
+              1e-9);
+
+  // Leaning poses: measured over many noisy fits, the offset's scatter is
+  // the gain times the noise, and an order of magnitude above the faces'.
+  const std::vector<Vec3> f = leaning_forces();
+  const double gain = fit_relative_accel(f, f).report.offset_noise_gain;
+  EXPECT_GT(gain, 4.0) << gain;
+  const double sigma = 1e-3 * kStandardGravity;
+  std::mt19937_64 rng(5);
+  constexpr int kTrials = 2000;
+  Vec3 sum_sq = Vec3::Zero();
+  for (int t = 0; t < kTrials; ++t) {
+    std::vector<Vec3> s1 = f;
+    for (Vec3& v : s1) v += test::gaussian(rng, sigma);
+    const CalibrationFit fit = fit_relative_accel(s1, f);
+    sum_sq += fit.map.offset.cwiseAbs2();  // the true offset is zero
+  }
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(std::sqrt(sum_sq(a) / kTrials) / (gain * sigma), 1.0, 0.06) << "axis " << a;
+  }
+}
+
+TEST(RelativeCalibration, TheMostInformativeNextPoseIsTheMissingFace) {
+  const double g = kStandardGravity;
+  // Five faces: the sixth, -X, is the one to add.
+  const std::vector<Vec3> five{Vec3::UnitX() * g, Vec3::UnitY() * g, -Vec3::UnitY() * g,
+                               Vec3::UnitZ() * g, -Vec3::UnitZ() * g};
+  EXPECT_LT((most_informative_pose_direction(five) - Vec3(-1, 0, 0)).norm(), 1e-12);
+  // Leaning towards +X: the pose to add is -X up, and it cuts the offset's
+  // gain by more than half.
+  std::vector<Vec3> f = leaning_forces();
+  const Vec3 next = most_informative_pose_direction(f);
+  EXPECT_LT((next - Vec3(-1, 0, 0)).norm(), 1e-12) << next.transpose();
+  const double before = fit_relative_accel(f, f).report.offset_noise_gain;
+  f.push_back(next * g);
+  EXPECT_LT(fit_relative_accel(f, f).report.offset_noise_gain, 0.5 * before);
+  // Too few poses to observe the offset at all: no candidate helps.
+  EXPECT_EQ(most_informative_pose_direction(std::vector<Vec3>{Vec3::UnitX() * g}), Vec3::UnitZ());
+}
+
 TEST(RelativeCalibrationRefuses, PosesThatAreAllRotationsAboutOneAxis) {
   // The body turned about one of its own axes only: gravity traces a cone
   // about that axis, whose direction is then never observed.
