@@ -72,6 +72,9 @@ std::string_view to_string(Verdict verdict);
 struct Judgement {
   Verdict verdict = Verdict::kGood;
   std::string reason;  ///< why, and for marginal/redo what to do
+  /// The fitted offset's standard error (m/s^2, 1 sigma per axis); 0 when
+  /// unknown (too few poses to tell the noise, or the in-plane fit).
+  double offset_error = 0.0;
 };
 
 /// RMS residual (g) above which a fit is marginal, and above which it must be
@@ -85,16 +88,35 @@ inline constexpr double kRedoResidualG = 10e-3;
 inline constexpr double kGoodCondition = 10.0;
 inline constexpr double kRedoCondition = 100.0;
 
+/// The fitted offset's standard error (1 sigma per axis, g) above which a fit
+/// is marginal. The estimator's error model assumes 5 mg left by calibration
+/// (estimator.residual_bias_mg); a fit should leave well under that.
+inline constexpr double kGoodOffsetErrorG = 1e-3;
+
+/// One pose average's noise (1 sigma per axis, the readings' unit) as the
+/// fit's residuals show it, sqrt(sum |r_i|^2 / (3 (N - 4))); 0 for N <= 4
+/// poses, whose residuals are zero by construction.
+double residual_pose_noise(const FitReport& report);
+
+/// The fitted offset's standard error: the design's offset_noise_gain times
+/// the larger of `measured_pose_noise` (from the takes' scatter, the
+/// readings' unit; 0 = not measured) and residual_pose_noise(). Poses that
+/// all lean one way make it large whatever the residual. 0 when unknown.
+double offset_standard_error(const FitReport& report, double measured_pose_noise);
+
 /// The verdict on a fit of `poses` poses by `procedure`. The in-plane fit's
-/// condition number is large by construction (its poses vary out of the
-/// plane only by noise) and is not judged.
-Judgement judge_fit(Procedure procedure, const FitReport& report, std::size_t poses);
+/// condition number and offset error are large by construction (its poses
+/// vary out of the plane only by noise) and are not judged.
+/// `measured_pose_noise` as for offset_standard_error().
+Judgement judge_fit(Procedure procedure, const FitReport& report, std::size_t poses,
+                    double measured_pose_noise = 0.0);
 
 /// The fit as a person reads it (matrix, offset in g, residuals in mg,
 /// condition number, verdict).
 std::string format_fit(Procedure procedure, const CalibrationFit& fit, const Judgement& judgement,
                        std::string_view label);
 /// The same for scripts: matrix, offset_g, rms_residual_g, condition_number,
+/// offset_error_g (null when unknown),
 /// pose_residuals_g, verdict, reason.
 nlohmann::json fit_json(Procedure procedure, const CalibrationFit& fit, const Judgement& judgement);
 

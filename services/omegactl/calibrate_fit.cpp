@@ -2,6 +2,7 @@
 // judged for a person (good / marginal / redo and why), as text and JSON.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -191,7 +192,23 @@ std::string residual_advice(double residual_g) {
 
 }  // namespace
 
-Judgement judge_fit(Procedure procedure, const FitReport& report, std::size_t poses) {
+double residual_pose_noise(const FitReport& report) {
+  const std::size_t n = report.pose_residuals.size();
+  if (n <= kMinPoses) return 0.0;
+  double sum_sq = 0.0;
+  for (const Vec3& r : report.pose_residuals) sum_sq += r.squaredNorm();
+  return std::sqrt(sum_sq / (3.0 * static_cast<double>(n - kMinPoses)));
+}
+
+double offset_standard_error(const FitReport& report, double measured_pose_noise) {
+  const double noise = std::max(measured_pose_noise, residual_pose_noise(report));
+  return report.offset_noise_gain * noise;
+}
+
+namespace {
+
+Judgement judge_fit_quality(Procedure procedure, const FitReport& report, std::size_t poses,
+                            double offset_error) {
   const double residual_g = report.rms_residual / kG;
   std::size_t worst = 0;
   for (std::size_t i = 1; i < report.pose_residuals.size(); ++i) {
@@ -232,12 +249,30 @@ Judgement judge_fit(Procedure procedure, const FitReport& report, std::size_t po
                         "for a firmer fit",
                         report.condition_number, kGoodCondition)};
   }
+  if (offset_error > kGoodOffsetErrorG * kG) {
+    return {Verdict::kMarginal,
+            fmt::format("the offset is known only to +-{:.1f} mg (1 sigma; limit {:.0f} mg): the "
+                        "poses lean one way, so the offset and the matrix are hard to tell apart; "
+                        "add poses with the other faces up, or take more samples per pose",
+                        offset_error / kG * 1e3, kGoodOffsetErrorG * 1e3)};
+  }
   return {Verdict::kGood,
           fmt::format("RMS residual {:.2f} mg over {} poses{}", residual_g * 1e3, poses,
                       procedure == Procedure::kInPlane
                           ? "; the in-plane condition number is large by construction (its poses "
                             "leave the arm's plane only by noise) and the Y axis is discarded"
                           : fmt::format(", condition number {:.1f}", report.condition_number))};
+}
+
+}  // namespace
+
+Judgement judge_fit(Procedure procedure, const FitReport& report, std::size_t poses,
+                    double measured_pose_noise) {
+  const double offset_error =
+      procedure == Procedure::kInPlane ? 0.0 : offset_standard_error(report, measured_pose_noise);
+  Judgement j = judge_fit_quality(procedure, report, poses, offset_error);
+  j.offset_error = offset_error;
+  return j;
 }
 
 std::string format_fit(Procedure procedure, const CalibrationFit& fit, const Judgement& judgement,
@@ -251,6 +286,10 @@ std::string format_fit(Procedure procedure, const CalibrationFit& fit, const Jud
   }
   out += fmt::format("  RMS residual {:.3f} mg, condition number {:.4g}\n",
                      fit.report.rms_residual / kG * 1e3, fit.report.condition_number);
+  if (judgement.offset_error > 0.0) {
+    out +=
+        fmt::format("  offset known to +-{:.2f} mg (1 sigma)\n", judgement.offset_error / kG * 1e3);
+  }
   for (std::size_t i = 0; i < fit.report.pose_residuals.size(); ++i) {
     out += fmt::format("    pose {}: residual {} mg\n", i + 1,
                        vec_text(fit.report.pose_residuals[i], 1e3 / kG, 3));
@@ -273,6 +312,8 @@ json fit_json(Procedure procedure, const CalibrationFit& fit, const Judgement& j
           {"rms_residual_g", fit.report.rms_residual / kG},
           {"condition_number", fit.report.condition_number},
           {"pose_residuals_g", residuals},
+          {"offset_error_g",
+           judgement.offset_error > 0.0 ? json(judgement.offset_error / kG) : json(nullptr)},
           {"verdict", std::string(to_string(judgement.verdict))},
           {"reason", judgement.reason}};
 }

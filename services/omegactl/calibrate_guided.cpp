@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -15,7 +16,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "omega/estimators.hpp"
 #include "omega/units.hpp"
@@ -189,7 +193,68 @@ class PoseSampler {
 struct AcceptedPose {
   PoseMeans means;
   Stillness stillness;
+  /// The noise on one accelerometer mean (m/s^2, 1 sigma per axis): the
+  /// largest scatter over the sample count's square root.
+  double mean_noise = 0.0;
 };
+
+/// The noise on what a fit of `procedure` compares per pose: one sensor's
+/// mean, or for relative the difference of both sensors' (sqrt 2 times), the
+/// largest over the poses.
+double measured_pose_noise(Procedure procedure, const std::vector<AcceptedPose>& poses) {
+  double noise = 0.0;
+  for (const AcceptedPose& p : poses) noise = std::max(noise, p.mean_noise);
+  return procedure == Procedure::kRelative ? std::sqrt(2.0) * noise : noise;
+}
+
+/// The relative fit's inputs: both sensors' means through the maps in effect.
+struct RelativeInputs {
+  std::vector<Vec3> sensor1;
+  std::vector<Vec3> sensor2;
+};
+RelativeInputs relative_inputs(const CalibrationSet& set, const std::vector<AcceptedPose>& poses) {
+  RelativeInputs in;
+  for (const AcceptedPose& p : poses) {
+    in.sensor1.push_back(set.accel[0].apply(p.means.accel[0]));
+    in.sensor2.push_back(set.accel[1].apply(p.means.accel[1]));
+  }
+  return in;
+}
+
+/// The relative fit's offset error so far (m/s^2), or infinity while the
+/// poses cannot be fitted at all.
+double relative_offset_error(const CalibrationSet& set, const std::vector<AcceptedPose>& poses) {
+  const RelativeInputs in = relative_inputs(set, poses);
+  try {
+    const CalibrationFit fit = fit_relative_accel(in.sensor1, in.sensor2);
+    return offset_standard_error(fit.report, measured_pose_noise(Procedure::kRelative, poses));
+  } catch (const CalibrationError&) {
+    return std::numeric_limits<double>::infinity();
+  }
+}
+
+/// "sensor 1's -X axis points up", "sensor 1's +X and -Y axes point up
+/// equally": a cube direction as the body's pose that reads it.
+std::string pose_with_up(const Vec3& direction) {
+  static constexpr std::array<char, 3> kAxis{'X', 'Y', 'Z'};
+  std::vector<std::string> parts;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(direction(a)) < 0.1) continue;
+    parts.push_back(
+        fmt::format("{}{}", direction(a) > 0.0 ? '+' : '-', kAxis[static_cast<std::size_t>(a)]));
+  }
+  if (parts.size() == 1) return fmt::format("sensor 1's {} axis points up", parts[0]);
+  std::string out = "sensor 1's ";
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    out += parts[i];
+    out += i + 2 < parts.size() ? ", " : i + 2 == parts.size() ? " and " : "";
+  }
+  return out + " axes point up equally";
+}
+
+/// Relative poses beyond --poses that the procedure may ask for while the
+/// offset is still uncertain.
+constexpr std::size_t kMaxExtraRelativePoses = 6;
 
 struct GyroBiasFit {
   AffineMap map;     ///< `current` with its offset moved so that a still body reads zero
@@ -317,9 +382,29 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
 
   PoseSampler sampler(socket, options.timeout_ms);
   std::vector<AcceptedPose> poses;
-  while (poses.size() < count) {
-    std::printf("%s, hold it still, then press Enter: ",
-                pose_prompt(options.procedure, poses.size(), count).c_str());
+  // Relative poses are the user's choice, and a set that leans one way can
+  // fit with a small residual yet leave the offset tens of mg off: past
+  // --poses, ask for the poses that pin it down, up to kMaxExtraRelativePoses.
+  double offset_error = 0.0;
+  const auto need_more = [&] {
+    if (poses.size() < count) return true;
+    if (options.procedure != Procedure::kRelative) return false;
+    offset_error = relative_offset_error(record.set, poses);
+    return offset_error > kGoodOffsetErrorG * kG && poses.size() < count + kMaxExtraRelativePoses;
+  };
+  while (need_more()) {
+    std::string prompt;
+    if (poses.size() < count) {
+      prompt = pose_prompt(options.procedure, poses.size(), count);
+    } else {
+      const Vec3 up = most_informative_pose_direction(relative_inputs(record.set, poses).sensor2);
+      prompt = fmt::format(
+          "Pose {} (extra, up to {}): the offset is known only to +-{:.1f} mg so far (limit "
+          "{:.0f} mg); turn the body so that {}",
+          poses.size() + 1, count + kMaxExtraRelativePoses, offset_error / kG * 1e3,
+          kGoodOffsetErrorG * 1e3, pose_with_up(up));
+    }
+    std::printf("%s, hold it still, then press Enter: ", prompt.c_str());
     std::fflush(stdout);
     std::string answer;
     if (!std::getline(std::cin, answer)) {
@@ -336,6 +421,9 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
     }
     const PoseSamples samples = sampler.take(options.samples, tty);
     AcceptedPose pose{average_pose(samples), judge_stillness(samples)};
+    pose.mean_noise =
+        pose.stillness.accel_std_g * kG /
+        std::sqrt(static_cast<double>(std::max<std::size_t>(samples.accel[0].size(), 1)));
     if (!pose.stillness.still) {
       std::printf(
           "  pose %zu rejected: %s; hold the body still and press Enter to take it "
@@ -388,7 +476,8 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
   Verdict worst = Verdict::kGood;
   std::string worst_reason;
   auto report_fit = [&](const CalibrationFit& fit, const std::string& label) {
-    const Judgement j = judge_fit(options.procedure, fit.report, poses.size());
+    const Judgement j = judge_fit(options.procedure, fit.report, poses.size(),
+                                  measured_pose_noise(options.procedure, poses));
     std::fputs(format_fit(options.procedure, fit, j, label).c_str(), stdout);
     if (static_cast<int>(j.verdict) > static_cast<int>(worst)) {
       worst = j.verdict;
@@ -397,13 +486,8 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
   };
   try {
     if (options.procedure == Procedure::kRelative) {
-      std::vector<Vec3> s1;
-      std::vector<Vec3> s2;
-      for (const AcceptedPose& p : poses) {
-        s1.push_back(record.set.accel[0].apply(p.means.accel[0]));
-        s2.push_back(record.set.accel[1].apply(p.means.accel[1]));
-      }
-      const CalibrationFit fit = fit_relative_accel(s1, s2);
+      const RelativeInputs in = relative_inputs(record.set, poses);
+      const CalibrationFit fit = fit_relative_accel(in.sensor1, in.sensor2);
       report_fit(fit, "sensor 2 into sensor 1's axes");
       record.set = compose_relative_accel(record.set, fit.map);
       record.accel_fits[1].push_back(fit.report);

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -46,13 +47,14 @@ int run_with_stdin(const std::vector<std::string>& argv, const std::string& stdi
 CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
                              const std::string& pose_set, std::int64_t seed,
                              const std::vector<std::string>& extra_args, std::string& transcript,
-                             double pose_hold_s = 2.0) {
+                             double pose_hold_s = 2.0, int pose_count = 8) {
   const std::string calibration = dir.file("calibration.toml");
   SimConfig config;
   config.set("simulation", "profile", "poses")
       .set("simulation", "pose_set", pose_set)
       .set("simulation", "pose_hold_s", pose_hold_s)
       .set("simulation", "pose_move_s", 0.5)
+      .set("simulation", "pose_count", pose_count)
       .set("simulation", "sensor_errors", "uncalibrated")
       .set("simulation", "seed", seed)
       .set("calibration", "file", calibration);
@@ -86,8 +88,12 @@ TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsI
   TempDir dir;
   constexpr std::int64_t kSeed = 7;
   std::string transcript;
+  // Twelve orientations in the cycle: which six the takes land on depends on
+  // timing, and six that lean one way leave the offset uncertain, so there
+  // must be others for the extra poses the procedure then asks for.
   const CalibrationRecord record =
-      run_guided(dir, "relative", "random", kSeed, {"--identity", "simulated poses"}, transcript);
+      run_guided(dir, "relative", "random", kSeed, {"--identity", "simulated poses"}, transcript,
+                 /*pose_hold_s=*/2.0, /*pose_count=*/12);
   EXPECT_THAT(transcript, HasSubstr("Pose 6 of 6"));
   EXPECT_THAT(transcript, HasSubstr("pose 6 accepted"));
   // Takes that straddle a turn are refused by the gyro scatter.
@@ -102,7 +108,17 @@ TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsI
   EXPECT_NEAR(record.configuration.baseline_m->x(), 0.533, 1e-12);
   EXPECT_TRUE(record.set.accel[0].is_identity());  // no calibration before: sensor 1 is the frame
   ASSERT_EQ(record.accel_fits[1].size(), 1u);
-  EXPECT_EQ(record.accel_fits[1][0].pose_residuals.size(), 6u);
+  const std::size_t poses = record.accel_fits[1][0].pose_residuals.size();
+  EXPECT_GE(poses, 6u);
+  EXPECT_LE(poses, 12u);
+  // The offset's standard error the procedure reports, and stopped at.
+  std::smatch known;
+  ASSERT_TRUE(std::regex_search(transcript, known,
+                                std::regex(R"(offset known to \+-([0-9.]+) mg \(1 sigma\))")))
+      << transcript;
+  const double offset_error_g = std::stod(known[1].str()) * 1e-3;
+  EXPECT_LE(offset_error_g, 1e-3) << transcript;
+  EXPECT_GT(offset_error_g, 0.05e-3) << transcript;
 
   // The simulator's chips read G_i f + b_i of the same specific force f at
   // rest, so sensor 2 maps into sensor 1 by K = G1 G2^-1, c = b1 - K b2.
@@ -113,17 +129,19 @@ TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsI
   const Mat3 k_true = g1 * g2.inverse();
   const Vec3 c_true = errors[0].accel.bias - k_true * errors[1].accel.bias;
   const AffineMap& fitted = record.set.accel[1];
-  // 100 samples of 7 mg noise per pose average to 0.7 mg; six poses at a
-  // condition number of ~5 leave ~1e-3 on K and well under 1 mg on c
-  // (measured: 1.7e-3 and 0.2 mg). The chips' errors are 10 to 30 times the
-  // limits: an identity or a transposed map fails.
+  // 100 samples of 7 mg noise per pose average to 0.7 mg; six or more poses
+  // at a condition number of ~5 leave ~1e-3 on K, and on c the error the
+  // procedure reports (at most 1 mg, 1 sigma): 4 sigma is allowed. The chips'
+  // errors are 10 to 30 times the limits: an identity or a transposed map
+  // fails.
   EXPECT_GT((k_true - Mat3::Identity()).cwiseAbs().maxCoeff(), 0.02);
   EXPECT_GT(c_true.cwiseAbs().maxCoeff(), 0.02 * kStandardGravity);
   EXPECT_LT((fitted.matrix - k_true).cwiseAbs().maxCoeff(), 5e-3) << "fitted\n"
                                                                   << fitted.matrix << "\ntrue\n"
                                                                   << k_true;
-  EXPECT_LT((fitted.offset - c_true).cwiseAbs().maxCoeff(), 2e-3 * kStandardGravity)
-      << fitted.offset.transpose() << " vs " << c_true.transpose();
+  EXPECT_LT((fitted.offset - c_true).cwiseAbs().maxCoeff(), 4.0 * offset_error_g * kStandardGravity)
+      << fitted.offset.transpose() << " vs " << c_true.transpose() << "\n"
+      << transcript;
   EXPECT_LT(record.accel_fits[1][0].rms_residual, 2e-3 * kStandardGravity);
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -93,6 +94,31 @@ TEST(Verdict, GoodMarginalAndRedoAtTheDocumentedLimits) {
   EXPECT_THAT(exact.reason, HasSubstr("take 6 or more"));
   // The in-plane condition number is large by construction and not judged.
   EXPECT_EQ(judge_fit(Procedure::kInPlane, report_with(1e-3, 2.0e4, 5), 5).verdict, Verdict::kGood);
+}
+
+TEST(Verdict, AnOffsetThePosesLeaveUncertainIsMarginalAndSaysByHowMuch) {
+  FitReport spread = report_with(1e-3, 2.0, 6);
+  spread.offset_noise_gain = 1.0 / std::sqrt(6.0);
+  // The residuals imply 0.94 mg per pose; the measured 1 mg is the larger.
+  EXPECT_NEAR(residual_pose_noise(spread) / kStandardGravity * 1e3, std::sqrt(5.25 / 6.0), 1e-9);
+  const Judgement good = judge_fit(Procedure::kRelative, spread, 6, 1e-3 * kStandardGravity);
+  EXPECT_EQ(good.verdict, Verdict::kGood);
+  EXPECT_NEAR(good.offset_error / kStandardGravity, 1e-3 / std::sqrt(6.0), 1e-12);
+  // Unmeasured noise: the residuals' estimate stands in.
+  EXPECT_NEAR(judge_fit(Procedure::kRelative, spread, 6).offset_error,
+              spread.offset_noise_gain * residual_pose_noise(spread), 1e-12);
+
+  FitReport leaning = spread;
+  leaning.offset_noise_gain = 20.0;
+  const Judgement marginal = judge_fit(Procedure::kRelative, leaning, 6, 1e-3 * kStandardGravity);
+  EXPECT_EQ(marginal.verdict, Verdict::kMarginal);
+  EXPECT_THAT(marginal.reason, HasSubstr("the offset is known only to +-20.0 mg (1 sigma; limit "
+                                         "1 mg)"));
+  EXPECT_THAT(marginal.reason, HasSubstr("add poses with the other faces up"));
+  // The in-plane offset is poorly observed by construction and not judged.
+  const Judgement plane = judge_fit(Procedure::kInPlane, leaning, 5, 1e-3 * kStandardGravity);
+  EXPECT_EQ(plane.verdict, Verdict::kGood);
+  EXPECT_EQ(plane.offset_error, 0.0);
 }
 
 PoseSamples still_samples(std::size_t n, double accel_sigma_g, double gyro_sigma_degps,
