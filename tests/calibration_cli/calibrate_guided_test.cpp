@@ -10,7 +10,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -112,11 +111,13 @@ TEST(CalibrateGuided, RelativeOnSimulatedPosesRecoversTheChipsMapAndOmegadLoadsI
   EXPECT_GE(poses, 6u);
   EXPECT_LE(poses, 12u);
   // The offset's standard error the procedure reports, and stopped at.
-  std::smatch known;
-  ASSERT_TRUE(std::regex_search(transcript, known,
-                                std::regex(R"(offset known to \+-([0-9.]+) mg \(1 sigma\))")))
-      << transcript;
-  const double offset_error_g = std::stod(known[1].str()) * 1e-3;
+  // (No std::regex: GCC 14's -O1 sanitizer build warns inside it.)
+  const std::string known = "offset known to +-";
+  const std::size_t at = transcript.find(known);
+  ASSERT_NE(at, std::string::npos) << transcript;
+  const double offset_error_g = std::stod(transcript.substr(at + known.size())) * 1e-3;
+  EXPECT_THAT(transcript.substr(at),
+              ContainsRegex("^offset known to \\+-[0-9.]+ mg \\(1 sigma\\)"));
   EXPECT_LE(offset_error_g, 1e-3) << transcript;
   EXPECT_GT(offset_error_g, 0.05e-3) << transcript;
 
