@@ -275,9 +275,15 @@ TEST(Faults, BrokenFsyncWire) {
   const std::int64_t on = run.fault["applied_mono_ns"].get<std::int64_t>();
   const std::int64_t off = run.fault["cleared_mono_ns"].get<std::int64_t>();
   std::size_t inside = 0;
+  std::size_t before = 0;
+  std::size_t misaligned_before = 0;
   std::size_t after = 0;
   std::size_t misaligned_after = 0;
   for (const json& m : run.messages) {
+    if (t_of(m) < on - 10'000'000) {
+      ++before;
+      if (has_flag(m, "misaligned")) ++misaligned_before;
+    }
     if (t_of(m) > on + 10'000'000 && t_of(m) < off - 10'000'000) {
       ++inside;
       EXPECT_TRUE(has_flag(m, "misaligned")) << "a pair not proven simultaneous is flagged";
@@ -290,8 +296,14 @@ TEST(Faults, BrokenFsyncWire) {
   EXPECT_GT(inside, 150u);
   EXPECT_GE(run.status["acquisition"]["misaligned_pairs"].get<std::uint64_t>(),
             run.fault["ticks"].get<std::uint64_t>() - 1);
-  // Afterwards as before: a busy machine may make the odd read late.
-  EXPECT_LE(misaligned_after, after / 20) << "the tags come back with the wire";
+  // Afterwards as before: a busy machine makes the odd read late, wire or no
+  // wire, so the allowance is 5 % plus twice the rate this run saw before the
+  // fault. A wire whose tags did not come back would misalign nearly all.
+  ASSERT_GT(before, 50u);
+  ASSERT_GT(after, 50u);
+  const std::size_t allowed = after / 20 + 2 * misaligned_before * after / before;
+  EXPECT_LE(misaligned_after, allowed) << "the tags come back with the wire (" << misaligned_before
+                                       << " of " << before << " misaligned before the fault)";
 }
 
 TEST(Faults, TriggerThatJitters) {
