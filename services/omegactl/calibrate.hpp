@@ -152,6 +152,9 @@ struct Stillness {
   double accel_std_g = 0.0;     ///< largest over both sensors and axes
   double gyro_std_degps = 0.0;  ///< largest over both sensors and axes
   double accel_drift_g = 0.0;   ///< largest |second-half mean - first-half mean|
+  /// The noise on one accelerometer mean (g, 1 sigma per axis): accel_std_g
+  /// over the square root of the sample count.
+  double accel_mean_noise_g = 0.0;
 };
 /// The stillness test on a pose's samples (at least 2 per sensor).
 Stillness judge_stillness(const PoseSamples& samples);

@@ -193,9 +193,6 @@ class PoseSampler {
 struct AcceptedPose {
   PoseMeans means;
   Stillness stillness;
-  /// The noise on one accelerometer mean (m/s^2, 1 sigma per axis): the
-  /// largest scatter over the sample count's square root.
-  double mean_noise = 0.0;
 };
 
 /// The noise on what a fit of `procedure` compares per pose: one sensor's
@@ -203,8 +200,8 @@ struct AcceptedPose {
 /// largest over the poses.
 double measured_pose_noise(Procedure procedure, const std::vector<AcceptedPose>& poses) {
   double noise = 0.0;
-  for (const AcceptedPose& p : poses) noise = std::max(noise, p.mean_noise);
-  return procedure == Procedure::kRelative ? std::sqrt(2.0) * noise : noise;
+  for (const AcceptedPose& p : poses) noise = std::max(noise, p.stillness.accel_mean_noise_g);
+  return (procedure == Procedure::kRelative ? std::sqrt(2.0) : 1.0) * noise * kG;
 }
 
 /// The relative fit's inputs: both sensors' means through the maps in effect.
@@ -421,9 +418,6 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
     }
     const PoseSamples samples = sampler.take(options.samples, tty);
     AcceptedPose pose{average_pose(samples), judge_stillness(samples)};
-    pose.mean_noise =
-        pose.stillness.accel_std_g * kG /
-        std::sqrt(static_cast<double>(std::max<std::size_t>(samples.accel[0].size(), 1)));
     if (!pose.stillness.still) {
       std::printf(
           "  pose %zu rejected: %s; hold the body still and press Enter to take it "

@@ -75,6 +75,8 @@ Stillness judge_stillness(const PoseSamples& samples) {
         samples.faults, samples.accel[0].size());
     return out;
   }
+  out.accel_mean_noise_g =
+      out.accel_std_g / std::sqrt(static_cast<double>(samples.accel[0].size()));
   out.still = moving.empty();
   out.reason = out.still ? "still" : "the body moved: " + moving;
   return out;

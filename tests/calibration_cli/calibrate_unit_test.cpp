@@ -142,6 +142,7 @@ TEST(Stillness, DatasheetNoiseIsStill) {
   const Stillness s = judge_stillness(still_samples(500, 0.007, 0.09, 1));
   EXPECT_TRUE(s.still) << s.reason;
   EXPECT_NEAR(s.accel_std_g, 0.007, 0.001);
+  EXPECT_DOUBLE_EQ(s.accel_mean_noise_g, s.accel_std_g / std::sqrt(500.0));
   EXPECT_NEAR(s.gyro_std_degps, 0.09, 0.012);
   EXPECT_LT(s.accel_drift_g, 0.002);
   const PoseMeans m = average_pose(still_samples(500, 0.0, 0.0, 1));
