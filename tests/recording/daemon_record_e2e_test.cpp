@@ -80,6 +80,8 @@ TEST(DaemonRecord, EveryPairFromTheFirstReplaysToThePublishedValuesBitForBit) {
   std::size_t with_omega = 0;
   std::uint64_t expected_seq = 0;
   bool first = true;
+  bool started = false;
+  MonoNs last_used_tick_ns = 0;
   replay(reader, {}, [&](const ReplayStep& step) {
     const PublishedValues& v = step.values;
     if (first) {
@@ -89,8 +91,19 @@ TEST(DaemonRecord, EveryPairFromTheFirstReplaysToThePublishedValuesBitForBit) {
     EXPECT_EQ(v.seq, expected_seq) << "no pair may be missing from the file";
     ++expected_seq;
     ++rows;
-    EXPECT_EQ(step.output.pipeline_flags & kPipelineRestarted, rows == 1 ? kPipelineRestarted : 0u)
+    // The pipeline starts on the first pair it can use: pairs held before it
+    // (misaligned on a busy machine, say) start nothing. After that only a
+    // gap longer than max_gap_s restarts it.
+    const bool held = (step.output.pipeline_flags & kPipelineHeld) != 0;
+    const bool restart_expected =
+        !held && (!started || static_cast<double>(step.output.t_ns - last_used_tick_ns) * 1e-9 >
+                                  reader.header().max_gap_s);
+    EXPECT_EQ((step.output.pipeline_flags & kPipelineRestarted) != 0, restart_expected)
         << "seq " << v.seq;
+    if (!held) {
+      started = true;
+      last_used_tick_ns = step.output.t_ns;
+    }
     const auto it = published.find(v.seq);
     if (it == published.end()) return;
     const json& m = it->second;
