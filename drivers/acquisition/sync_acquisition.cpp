@@ -1,5 +1,6 @@
 #include "acquisition/sync_acquisition.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -96,6 +97,12 @@ AcquireResult SyncAcquisition::next(SamplePair& out) noexcept {
   sensors_[0]->service();
   sensors_[1]->service();
 
+  // Judged by the second read's end, which is no earlier than either read's
+  // start: a read that began after the window always counts.
+  if (hardware_sync_ && config_.tag_window_ns > 0 &&
+      std::max(reads[0].done_ns, reads[1].done_ns) > tick.t_ns + config_.tag_window_ns) {
+    bump(late_pairs_);
+  }
   if (reads_end > tick.t_ns + config_.tick_period_ns) {
     flags |= kPairOverrun;
     bump(overruns_);
@@ -149,6 +156,7 @@ AcquisitionCounters SyncAcquisition::counters() const noexcept {
   c.ticks = ticks_.load(kRelaxed);
   c.pairs = pairs_.load(kRelaxed);
   c.misaligned_pairs = misaligned_.load(kRelaxed);
+  c.late_pairs = late_pairs_.load(kRelaxed);
   c.missed_ticks = missed_ticks_.load(kRelaxed);
   c.overruns = overruns_.load(kRelaxed);
   c.sensor_faults = sensor_faults_.load(kRelaxed);

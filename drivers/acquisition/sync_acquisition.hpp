@@ -49,6 +49,9 @@ struct AcquisitionConfig {
   /// The chips' internal sample period. When set (> 0) and the trigger is
   /// hardware-synchronous, read_delay_ns must be at least this long.
   MonoNs sample_period_ns = 0;
+  /// plan_sync_timing().tag_window_ns: on a hardware-synchronous trigger, a
+  /// pair with a read ending later than tick + this is counted late. 0: not judged.
+  MonoNs tag_window_ns = 0;
 };
 
 enum class AcquireResult : std::uint8_t {
@@ -61,9 +64,13 @@ enum class AcquireResult : std::uint8_t {
 std::string_view to_string(AcquireResult result) noexcept;
 
 struct AcquisitionCounters {
-  std::uint64_t ticks = 0;                       ///< ticks received from the trigger
-  std::uint64_t pairs = 0;                       ///< pairs emitted (one per tick received)
-  std::uint64_t misaligned_pairs = 0;            ///< pairs flagged kPairTagMismatch
+  std::uint64_t ticks = 0;             ///< ticks received from the trigger
+  std::uint64_t pairs = 0;             ///< pairs emitted (one per tick received)
+  std::uint64_t misaligned_pairs = 0;  ///< pairs flagged kPairTagMismatch
+  /// Pairs with a read that ended after the tag window (config.tag_window_ns):
+  /// a host late enough to lose a tag. Misaligned pairs beyond these point at
+  /// the FSYNC wiring rather than at the load.
+  std::uint64_t late_pairs = 0;
   std::uint64_t missed_ticks = 0;                ///< ticks the trigger reported lost
   std::uint64_t overruns = 0;                    ///< pairs flagged kPairOverrun
   std::uint64_t sensor_faults = 0;               ///< pairs flagged kPairSensorFault
@@ -109,6 +116,7 @@ class SyncAcquisition {
   Counter ticks_{0};
   Counter pairs_{0};
   Counter misaligned_{0};
+  Counter late_pairs_{0};
   Counter missed_ticks_{0};
   Counter overruns_{0};
   Counter sensor_faults_{0};

@@ -36,6 +36,7 @@ SyncTimingPlan plan_sync_timing(const SyncTimingInput& in) {
 
   plan.read_delay_ns = slowest_sample + in.guard_ns;
   plan.strobe_width_ns = plan.read_delay_ns;
+  plan.tag_window_ns = plan.strobe_width_ns + fastest_sample;
   plan.cycle_ns = plan.read_delay_ns + in.wake_latency_ns + 2 * in.read_ns + in.service_ns;
   plan.max_pair_rate_hz = 1e9 / static_cast<double>(plan.cycle_ns);
 

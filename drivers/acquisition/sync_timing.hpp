@@ -53,6 +53,11 @@ struct SyncTimingPlan {
   MonoNs read_delay_ns = 0;       ///< tick -> first read: the slowest sample period plus the guard
   MonoNs strobe_width_ns = 0;     ///< hold FSYNC high until the first read starts
   MonoNs cycle_ns = 0;            ///< tick -> reads and service done, late wake included
+  /// tick -> the end of the tag window: a read that starts before it returns a
+  /// tagged sample (strobe width plus one sample at the fast clock tolerance).
+  /// A read that ends after it may have started after it, on a host that woke
+  /// late, and lost its tag that way. 0 where no tag is proven (the timer).
+  MonoNs tag_window_ns = 0;
   double max_pair_rate_hz = 0.0;  ///< 1 / cycle_ns, if the read fits in one sample period
   bool feasible = false;
   std::string problem;  ///< empty when feasible; otherwise what is wrong and what to change

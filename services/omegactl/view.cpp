@@ -54,9 +54,10 @@ std::string format_status(const json& s) {
   }
   if (const json& a = s.value("acquisition", json::object()); !a.empty()) {
     line("pairs",
-         fmt::format("{} (misaligned {}, missed ticks {}, irregular ticks {}, overruns {}, "
-                     "sensor faults {}, timeouts {})",
+         fmt::format("{} (misaligned {}, read late {}, missed ticks {}, irregular ticks {}, "
+                     "overruns {}, sensor faults {}, timeouts {})",
                      number_or(a, "pairs"), number_or(a, "misaligned_pairs"),
+                     number_or(a, "late_pairs"),
                      number_or(a, "missed_ticks"), number_or(a, "irregular_ticks"),
                      number_or(a, "overruns"), number_or(a, "sensor_faults"),
                      number_or(a, "timeouts")));

@@ -428,6 +428,12 @@ void Daemon::report(MonoNs now) {
   note(stale, "stale read", "stale reads");
   note(overruns, "overrun", "overruns");
   note(misaligned, "misaligned pair", "misaligned pairs");
+  // Which cause: a host that read too late, or a strobe a chip never saw.
+  const std::uint64_t late = c.late_pairs - last_counters_.late_pairs;
+  if (misaligned > 0 && late > 0) {
+    faults.back() += fmt::format(" ({} read after the tag window: the host woke late)",
+                                 plural(late, "pair", "pairs"));
+  }
   note(missed, "missed tick", "missed ticks");
   note(recoveries, "sensor recovery", "sensor recoveries");
   const std::uint64_t inconsistencies = sampler_->inconsistencies();
@@ -498,6 +504,7 @@ ordered_json Daemon::status_json() const {
   s["acquisition"] = {{"ticks", c.ticks},
                       {"pairs", c.pairs},
                       {"misaligned_pairs", c.misaligned_pairs},
+                      {"late_pairs", c.late_pairs},
                       {"missed_ticks", c.missed_ticks},
                       {"overruns", c.overruns},
                       {"sensor_faults", c.sensor_faults},

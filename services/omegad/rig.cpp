@@ -158,7 +158,8 @@ RigPlan plan_rig(const Config& config) {
       AcquisitionConfig{.read_delay_ns = plan.timing.read_delay_ns,
                         .tick_timeout_ns = std::max<MonoNs>(20 * plan.tick_period_ns, 100'000'000),
                         .tick_period_ns = plan.tick_period_ns,
-                        .sample_period_ns = plan.sample_period_ns};
+                        .sample_period_ns = plan.sample_period_ns,
+                        .tag_window_ns = plan.timing.tag_window_ns};
   return plan;
 }
 

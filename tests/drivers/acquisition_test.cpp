@@ -231,6 +231,38 @@ TEST(SyncAcquisition, ReadsPastTheNextTickAreAnOverrunAndTheTickAfterIsMissed) {
   EXPECT_EQ(c.missed_ticks, 1u);
 }
 
+TEST(SyncAcquisition, APairReadPastTheTagWindowIsCountedLateWhateverItsTags) {
+  // Window 2.2 ms after the tick; clean reads end at 2.1 ms.
+  AcquisitionConfig config = default_config();
+  config.tag_window_ns = 2200 * kUs;
+  Rig rig({.period_ns = 2500 * kUs}, config);
+  // Pair 1: the second read ends at 2.2 ms, on the boundary (not late).
+  // Pair 2: it ends 0.3 ms past the window with both tags intact (late, aligned).
+  // Pair 3: the first read runs long and the second loses its tag (late, misaligned).
+  rig.second.script = {{}, {.extra_ns = 100 * kUs}, {.extra_ns = 300 * kUs}, {.tag = 0}};
+  rig.first.script = {{}, {}, {}, {.extra_ns = 200 * kUs}};
+  const std::vector<SamplePair> pairs = rig.run(5);
+  EXPECT_EQ(pairs[3].flags, kPairHardwareSync | kPairTagMismatch);
+  const AcquisitionCounters c = rig.acquisition.counters();
+  EXPECT_EQ(c.late_pairs, 2u);
+  EXPECT_EQ(c.misaligned_pairs, 1u);
+  EXPECT_EQ(c.overruns, 0u);
+}
+
+TEST(SyncAcquisition, WithoutATagWindowOrHardwareSyncNothingIsLate) {
+  Rig unjudged;  // default_config() sets no window
+  unjudged.second.fallback.extra_ns = 300 * kUs;
+  unjudged.run(3);
+  EXPECT_EQ(unjudged.acquisition.counters().late_pairs, 0u);
+
+  AcquisitionConfig config = default_config();
+  config.tag_window_ns = 2200 * kUs;
+  Rig timer({.period_ns = 2500 * kUs, .hardware_synchronous = false}, config);
+  timer.second.fallback.extra_ns = 300 * kUs;
+  timer.run(3);
+  EXPECT_EQ(timer.acquisition.counters().late_pairs, 0u);
+}
+
 TEST(SyncAcquisition, ReadsEndingExactlyOnTheNextTickAreNotAnOverrun) {
   // 1.1 ms delay + 0.5 ms + 0.9 ms = 2.5 ms: the boundary itself is on time.
   Rig rig;
@@ -458,6 +490,9 @@ TEST(SyncTimingPlan, OneKilohertzPairsFromOneKilohertzChipsDoNotFitAt400kHz) {
   EXPECT_FALSE(plan.feasible);
   EXPECT_EQ(plan.read_delay_ns, 1020 * kUs + 20 * kUs);  // 1 ms + 2 % + guard
   EXPECT_EQ(plan.strobe_width_ns, plan.read_delay_ns);
+  // A read must start while the strobe's last tagged sample is the newest:
+  // before the strobe falls plus one sample at the fast tolerance (0.98 ms).
+  EXPECT_EQ(plan.tag_window_ns, 1040 * kUs + 980 * kUs);
   EXPECT_EQ(plan.cycle_ns, 1040 * kUs + 100 * kUs + 1000 * kUs + 100 * kUs);
   EXPECT_NEAR(plan.max_pair_rate_hz, 446.4, 0.1);
   EXPECT_NE(plan.problem.find("a 1000 Hz pair rate leaves 1.000 ms per pair"), std::string::npos)

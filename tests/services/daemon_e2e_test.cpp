@@ -146,9 +146,11 @@ TEST_F(SimDaemon, StatusDescribesTheRig) {
   const double cadence =
       (ticks(s) - ticks(s0)) / (s["uptime_s"].get<double>() - s0["uptime_s"].get<double>());
   EXPECT_NEAR(cadence, kPairRateHz, 0.03 * kPairRateHz) << "every tick is a pair or counted lost";
-  // Both chips latch every strobe; only a pair whose second read a busy
-  // machine delayed past the tag window may be flagged.
-  EXPECT_LE(a["misaligned_pairs"].get<double>(), 0.05 * a["pairs"].get<double>());
+  // Both chips latch every strobe; only a pair whose read a busy machine
+  // delayed past the tag window may be flagged, and the daemon counts those.
+  // (How many there are is the machine's load, not the daemon's doing.)
+  EXPECT_LE(a["misaligned_pairs"].get<std::uint64_t>(), a["late_pairs"].get<std::uint64_t>())
+      << "a pair misaligned although read in time: the simulated FSYNC wiring is broken";
   // Sensor 2 is read right after sensor 1: one 14-byte block read at 400 kHz,
   // 157 bit times = 392.5 us on the wire, plus the wake-up of the sleep.
   EXPECT_GE(s["skew_ns"]["median"].get<double>(), 380e3);
