@@ -50,9 +50,9 @@ struct SyncTimingInput {
 };
 
 struct SyncTimingPlan {
-  MonoNs read_delay_ns = 0;       ///< tick -> first read: the slowest sample period plus the guard
-  MonoNs strobe_width_ns = 0;     ///< hold FSYNC high until the first read starts
-  MonoNs cycle_ns = 0;            ///< tick -> reads and service done, late wake included
+  MonoNs read_delay_ns = 0;    ///< tick -> first read: the slowest sample period plus the guard
+  MonoNs strobe_width_ns = 0;  ///< hold FSYNC high until the first read starts
+  MonoNs cycle_ns = 0;         ///< tick -> reads and service done, late wake included
   /// tick -> the end of the tag window: a read that starts before it returns a
   /// tagged sample (strobe width plus one sample at the fast clock tolerance).
   /// A read that ends after it may have started after it, on a host that woke

@@ -57,10 +57,9 @@ std::string format_status(const json& s) {
          fmt::format("{} (misaligned {}, read late {}, missed ticks {}, irregular ticks {}, "
                      "overruns {}, sensor faults {}, timeouts {})",
                      number_or(a, "pairs"), number_or(a, "misaligned_pairs"),
-                     number_or(a, "late_pairs"),
-                     number_or(a, "missed_ticks"), number_or(a, "irregular_ticks"),
-                     number_or(a, "overruns"), number_or(a, "sensor_faults"),
-                     number_or(a, "timeouts")));
+                     number_or(a, "late_pairs"), number_or(a, "missed_ticks"),
+                     number_or(a, "irregular_ticks"), number_or(a, "overruns"),
+                     number_or(a, "sensor_faults"), number_or(a, "timeouts")));
   }
   if (const json& j = s.value("tick_interval_error_ns", json::object()); !j.empty()) {
     line("ticks", fmt::format("spaced off the period by: median {}, p99 {}, max {}",
