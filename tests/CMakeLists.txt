@@ -45,6 +45,7 @@ add_subdirectory(services)
 add_subdirectory(recording)
 add_subdirectory(calibration_cli)
 add_subdirectory(man)
+add_subdirectory(docs)
 # Only where the binaries can run here: the virtual machine shares this root.
 if(OMEGA_BUILD_E2E_TESTS)
   add_subdirectory(kernel)
