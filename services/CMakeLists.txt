@@ -42,7 +42,7 @@ add_library(omegactl_commands STATIC
 target_include_directories(omegactl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(omegactl_commands
   PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_core omega_protocol omega_published
-         omega_recording
+         omega_recording omega_posix
   PRIVATE omega_warnings)
 # omegactl plot runs this script: beside the binary in the build tree, in
 # share/omegad when installed (omegactl/plot.hpp says where it looks).

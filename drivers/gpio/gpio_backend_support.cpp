@@ -61,19 +61,15 @@ GpioLineError line_request_error(const GpioLineSpec& spec, int err, std::string_
 }
 
 EdgeWaiter::EdgeWaiter(const std::string& what) {
-  wake_fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (wake_fd_ < 0) {
+  wake_fd_.reset(eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
+  if (!wake_fd_) {
     throw std::system_error(errno, std::generic_category(),
                             "eventfd for waking the " + what + " wait");
   }
 }
 
-EdgeWaiter::~EdgeWaiter() {
-  close(wake_fd_);
-}
-
 GpioWaitResult EdgeWaiter::wait_readable(int event_fd, MonoNs timeout_ns) const noexcept {
-  pollfd fds[2] = {{event_fd, POLLIN | POLLPRI, 0}, {wake_fd_, POLLIN, 0}};
+  pollfd fds[2] = {{event_fd, POLLIN | POLLPRI, 0}, {wake_fd_.get(), POLLIN, 0}};
   const MonoNs deadline = monotonic_now_ns() + std::max<MonoNs>(timeout_ns, 0);
   for (;;) {
     const MonoNs left = std::max<MonoNs>(0, deadline - monotonic_now_ns());
@@ -92,7 +88,7 @@ GpioWaitResult EdgeWaiter::wait_readable(int event_fd, MonoNs timeout_ns) const 
 void EdgeWaiter::interrupt() noexcept {
   const std::uint64_t one = 1;
   // The counter stays non-zero: every later poll sees the wake too.
-  [[maybe_unused]] const ssize_t n = write(wake_fd_, &one, sizeof one);
+  [[maybe_unused]] const ssize_t n = write(wake_fd_.get(), &one, sizeof one);
 }
 
 }  // namespace omega

@@ -9,6 +9,7 @@
 
 #include "gpio/gpio_errors.hpp"
 #include "gpio/gpio_line.hpp"
+#include "posix/unique_fd.hpp"
 
 namespace omega {
 
@@ -37,7 +38,6 @@ class EdgeWaiter {
  public:
   /// `what` names the line in the error thrown when no eventfd can be made.
   explicit EdgeWaiter(const std::string& what);
-  ~EdgeWaiter();
   EdgeWaiter(const EdgeWaiter&) = delete;
   EdgeWaiter& operator=(const EdgeWaiter&) = delete;
 
@@ -47,7 +47,7 @@ class EdgeWaiter {
   void interrupt() noexcept;
 
  private:
-  int wake_fd_ = -1;
+  UniqueFd wake_fd_;
 };
 
 }  // namespace omega

@@ -88,14 +88,12 @@ std::string describe_i2c_open_failure(const std::string& path, int error_number)
 }
 
 LinuxI2cBus::LinuxI2cBus(std::string device_path) : device_path_(std::move(device_path)) {
-  fd_ = ::open(device_path_.c_str(), O_RDWR | O_CLOEXEC);
-  if (fd_ < 0) throw I2cOpenError(describe_i2c_open_failure(device_path_, errno));
+  fd_.reset(::open(device_path_.c_str(), O_RDWR | O_CLOEXEC));
+  if (!fd_) throw I2cOpenError(describe_i2c_open_failure(device_path_, errno));
 
   unsigned long functions = 0;
-  if (::ioctl(fd_, I2C_FUNCS, &functions) < 0) {
+  if (::ioctl(fd_.get(), I2C_FUNCS, &functions) < 0) {
     const int error_number = errno;
-    ::close(fd_);
-    fd_ = -1;
     throw I2cOpenError(device_path_ +
                        " is not an I2C adapter (I2C_FUNCS failed: " + std::strerror(error_number) +
                        "). Give the path of an i2c-dev node such as /dev/i2c-1; i2cdetect -l "
@@ -104,18 +102,12 @@ LinuxI2cBus::LinuxI2cBus(std::string device_path) : device_path_(std::move(devic
   functions_ = functions;
   const std::string missing = describe_missing_i2c_functions(functions_);
   if (!missing.empty()) {
-    ::close(fd_);
-    fd_ = -1;
     throw I2cOpenError("I2C adapter " + device_path_ + " lacks " + missing +
                        ", which the MPU-9150 driver needs. Use the SoC's hardware I2C "
                        "controller (on a Raspberry Pi, /dev/i2c-1 with dtparam=i2c_arm=on in "
                        "/boot/firmware/config.txt) rather than a bit-banged or SMBus-only "
                        "bridge that cannot do I2C block reads");
   }
-}
-
-LinuxI2cBus::~LinuxI2cBus() {
-  if (fd_ >= 0) ::close(fd_);
 }
 
 I2cStatus LinuxI2cBus::fail(int error_number) noexcept {
@@ -128,7 +120,7 @@ I2cStatus LinuxI2cBus::fail(int error_number) noexcept {
 I2cStatus LinuxI2cBus::select(std::uint8_t address) noexcept {
   if (address > 0x7F) return I2cStatus::kInvalidArgument;
   if (selected_address_ == address) return I2cStatus::kOk;
-  if (::ioctl(fd_, I2C_SLAVE, static_cast<unsigned long>(address)) < 0) {
+  if (::ioctl(fd_.get(), I2C_SLAVE, static_cast<unsigned long>(address)) < 0) {
     // EBUSY: a kernel driver owns this address (e.g. inv-mpu6050 bound by a
     // device-tree overlay); it maps to kBusError and is named in last_errno().
     return fail(errno);
@@ -140,14 +132,14 @@ I2cStatus LinuxI2cBus::select(std::uint8_t address) noexcept {
 I2cStatus LinuxI2cBus::write_byte(std::uint8_t address, std::uint8_t reg,
                                   std::uint8_t value) noexcept {
   if (const I2cStatus s = select(address); s != I2cStatus::kOk) return s;
-  if (i2c_smbus_write_byte_data(fd_, reg, value) < 0) return fail(errno);
+  if (i2c_smbus_write_byte_data(fd_.get(), reg, value) < 0) return fail(errno);
   return I2cStatus::kOk;
 }
 
 I2cStatus LinuxI2cBus::read_byte(std::uint8_t address, std::uint8_t reg,
                                  std::uint8_t& value) noexcept {
   if (const I2cStatus s = select(address); s != I2cStatus::kOk) return s;
-  const __s32 result = i2c_smbus_read_byte_data(fd_, reg);
+  const __s32 result = i2c_smbus_read_byte_data(fd_.get(), reg);
   if (result < 0) return fail(errno);
   value = static_cast<std::uint8_t>(result);
   return I2cStatus::kOk;
@@ -158,7 +150,7 @@ I2cStatus LinuxI2cBus::read_block(std::uint8_t address, std::uint8_t reg,
   if (out.empty() || out.size() > kI2cMaxBlock) return I2cStatus::kInvalidArgument;
   if (const I2cStatus s = select(address); s != I2cStatus::kOk) return s;
   const __s32 result =
-      i2c_smbus_read_i2c_block_data(fd_, reg, static_cast<__u8>(out.size()), out.data());
+      i2c_smbus_read_i2c_block_data(fd_.get(), reg, static_cast<__u8>(out.size()), out.data());
   if (result < 0) return fail(errno);
   if (static_cast<std::size_t>(result) != out.size()) {
     last_errno_ = EIO;

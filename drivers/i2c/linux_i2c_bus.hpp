@@ -7,6 +7,7 @@
 #include <string>
 
 #include "i2c/i2c_bus.hpp"
+#include "posix/unique_fd.hpp"
 
 namespace omega {
 
@@ -45,7 +46,7 @@ class LinuxI2cBus final : public I2cBus {
  public:
   /// Opens the node and checks I2C_FUNCS; throws I2cOpenError on failure.
   explicit LinuxI2cBus(std::string device_path);
-  ~LinuxI2cBus() override;
+  ~LinuxI2cBus() override = default;
   LinuxI2cBus(const LinuxI2cBus&) = delete;
   LinuxI2cBus& operator=(const LinuxI2cBus&) = delete;
 
@@ -67,7 +68,7 @@ class LinuxI2cBus final : public I2cBus {
   I2cStatus fail(int error_number) noexcept;
 
   std::string device_path_;
-  int fd_ = -1;
+  UniqueFd fd_;
   int selected_address_ = -1;  ///< cached I2C_SLAVE; -1 = none or unknown
   unsigned long functions_ = 0;
   int last_errno_ = 0;

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "omegactl/calibrate.hpp"
+#include "posix/unique_fd.hpp"
 
 namespace omega::ctl {
 
@@ -27,40 +28,35 @@ namespace {
 }
 
 void fsync_directory(const std::string& dir) {
-  const int fd = open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) throw_io("open the directory", dir, errno);
-  if (fsync(fd) != 0 && errno != EINVAL) {
-    const int err = errno;
-    close(fd);
-    throw_io("fsync the directory", dir, err);
-  }
-  close(fd);
+  const UniqueFd fd(open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (!fd) throw_io("open the directory", dir, errno);
+  if (fsync(fd.get()) != 0 && errno != EINVAL) throw_io("fsync the directory", dir, errno);
 }
 
 // Writes text to a fresh temporary file in dir, then renames it to target.
 void write_and_rename(const std::string& dir, const std::string& target, std::string_view text,
                       mode_t mode) {
   std::string temp = dir + "/." + std::filesystem::path(target).filename().string() + ".XXXXXX";
-  const int fd = mkstemp(temp.data());
-  if (fd < 0) throw_io("create a temporary file in", dir, errno);
+  UniqueFd fd(mkstemp(temp.data()));
+  if (!fd) throw_io("create a temporary file in", dir, errno);
   auto fail = [&](const char* what) {
     const int err = errno;
-    close(fd);
+    fd.reset();
     unlink(temp.c_str());
     throw_io(what, temp, err);
   };
   std::size_t done = 0;
   while (done < text.size()) {
-    const ssize_t n = write(fd, text.data() + done, text.size() - done);
+    const ssize_t n = write(fd.get(), text.data() + done, text.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
       fail("write");
     }
     done += static_cast<std::size_t>(n);
   }
-  if (fchmod(fd, mode) != 0) fail("set the mode of");
-  if (fsync(fd) != 0) fail("fsync");
-  if (close(fd) != 0) {
+  if (fchmod(fd.get(), mode) != 0) fail("set the mode of");
+  if (fsync(fd.get()) != 0) fail("fsync");
+  if (fd.close() != 0) {
     const int err = errno;
     unlink(temp.c_str());
     throw_io("close", temp, err);

@@ -57,25 +57,18 @@ Connection::Connection(const std::string& path) : path_(path) {
                     path, sizeof(address.sun_path) - 1));
   }
   std::memcpy(address.sun_path, path.c_str(), path.size() + 1);
-  fd_ = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) throw ConnectError(fmt::format("socket(): {}", std::strerror(errno)));
-  if (connect(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
-    const int err = errno;
-    close(fd_);
-    fd_ = -1;
-    throw ConnectError(describe_connect_error(path, err));
+  fd_.reset(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  if (!fd_) throw ConnectError(fmt::format("socket(): {}", std::strerror(errno)));
+  if (connect(fd_.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+    throw ConnectError(describe_connect_error(path, errno));
   }
-}
-
-Connection::~Connection() {
-  if (fd_ >= 0) close(fd_);
 }
 
 void Connection::send_line(const std::string& line) {
   const std::string text = line + "\n";
   std::size_t done = 0;
   while (done < text.size()) {
-    const ssize_t n = send(fd_, text.data() + done, text.size() - done, MSG_NOSIGNAL);
+    const ssize_t n = send(fd_.get(), text.data() + done, text.size() - done, MSG_NOSIGNAL);
     if (n < 0) {
       if (errno == EINTR) continue;
       throw std::runtime_error(fmt::format("sending to {}: {}", path_, std::strerror(errno)));
@@ -91,7 +84,7 @@ std::optional<std::string> Connection::read_line(int timeout_ms) {
       buffer_.erase(0, newline + 1);
       return line;
     }
-    pollfd p{fd_, POLLIN, 0};
+    pollfd p{fd_.get(), POLLIN, 0};
     const int ready = poll(&p, 1, timeout_ms);
     if (ready < 0) {
       if (errno == EINTR) return std::nullopt;  // let the caller look at its stop flag
@@ -99,7 +92,7 @@ std::optional<std::string> Connection::read_line(int timeout_ms) {
     }
     if (ready == 0) return std::nullopt;
     char chunk[16384];
-    const ssize_t n = read(fd_, chunk, sizeof chunk);
+    const ssize_t n = read(fd_.get(), chunk, sizeof chunk);
     if (n < 0) {
       if (errno == EINTR) return std::nullopt;
       throw std::runtime_error(fmt::format("reading from {}: {}", path_, std::strerror(errno)));

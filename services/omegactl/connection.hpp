@@ -9,6 +9,8 @@
 #include <string>
 #include <string_view>
 
+#include "posix/unique_fd.hpp"
+
 namespace omega::ctl {
 
 /// The socket omegactl uses when --socket is not given: $OMEGAD_SOCKET, else
@@ -27,7 +29,6 @@ std::string describe_connect_error(const std::string& path, int error_number);
 class Connection {
  public:
   explicit Connection(const std::string& path);
-  ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
 
@@ -40,7 +41,7 @@ class Connection {
 
  private:
   std::string path_;
-  int fd_ = -1;
+  UniqueFd fd_;
   std::string buffer_;
 };
 

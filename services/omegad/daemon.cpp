@@ -22,6 +22,7 @@
 #include "omegad/rig.hpp"
 #include "omegad/sampler.hpp"
 #include "omegad/server.hpp"
+#include "posix/unique_fd.hpp"
 #include "protocol/pipeline_json.hpp"
 
 namespace omega::service {
@@ -65,11 +66,6 @@ class Daemon {
     if (options_.socket_override) config_.server.socket = *options_.socket_override;
   }
 
-  ~Daemon() {
-    if (signal_fd_ >= 0) close(signal_fd_);
-    if (wake_fd_ >= 0) close(wake_fd_);
-  }
-
   int run();
 
  private:
@@ -101,8 +97,8 @@ class Daemon {
   std::unique_ptr<Sampler> sampler_;
   std::unique_ptr<Recorder> recorder_;  ///< null without [record] file
   std::unique_ptr<Server> server_;
-  int signal_fd_ = -1;
-  int wake_fd_ = -1;  ///< sampler -> server: a pair was published
+  UniqueFd signal_fd_;
+  UniqueFd wake_fd_;  ///< sampler -> server: a pair was published
   RealtimeOutcome realtime_;
 
   CalibrationIdentity calibration_;
@@ -221,12 +217,12 @@ bool Daemon::start_up() {
 
   // The sampler wakes the server after each pair: a watcher gets it within
   // microseconds instead of at the server's next 2 ms drain.
-  wake_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (wake_fd_ < 0) {
+  wake_fd_.reset(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  if (!wake_fd_) {
     log_->critical("eventfd: {}", std::strerror(errno));
     return false;
   }
-  sampler_->set_wake_fd(wake_fd_);
+  sampler_->set_wake_fd(wake_fd_.get());
 
   lock_memory(config_.realtime, realtime_);
   RealtimeOutcome thread = sampler_->start(calibration_.applied);
@@ -261,15 +257,15 @@ bool Daemon::start_up() {
   sigaddset(&mask, SIGTERM);
   sigaddset(&mask, SIGINT);
   sigaddset(&mask, SIGHUP);
-  signal_fd_ = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
-  if (signal_fd_ < 0) {
+  signal_fd_.reset(signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
+  if (!signal_fd_) {
     log_->critical("signalfd: {}", std::strerror(errno));
     return false;
   }
-  server_->add_fd(signal_fd_, [this] { on_signal(); });
-  server_->add_fd(wake_fd_, [this] {
+  server_->add_fd(signal_fd_.get(), [this] { on_signal(); });
+  server_->add_fd(wake_fd_.get(), [this] {
     std::uint64_t count = 0;
-    [[maybe_unused]] const ssize_t n = ::read(wake_fd_, &count, sizeof count);
+    [[maybe_unused]] const ssize_t n = ::read(wake_fd_.get(), &count, sizeof count);
     server_->drain_now();
   });
   server_->every(kHousekeepingPeriodNs, [this](MonoNs now) { housekeeping(now); });
@@ -348,7 +344,7 @@ void Daemon::post_wanted_calibration() {
 
 void Daemon::on_signal() {
   signalfd_siginfo info{};
-  while (read(signal_fd_, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
+  while (read(signal_fd_.get(), &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
     switch (info.ssi_signo) {
       case SIGTERM:
       case SIGINT:

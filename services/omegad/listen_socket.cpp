@@ -45,26 +45,25 @@ void clear_path(const std::string& path, bool& removed_stale) {
                     "remove it or choose another server.socket",
                     path));
   }
-  const int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (probe < 0) throw SocketError(fmt::format("socket(): {}", std::strerror(errno)));
+  UniqueFd probe(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  if (!probe) throw SocketError(fmt::format("socket(): {}", std::strerror(errno)));
   const sockaddr_un address = address_of(path);
-  const int rc = connect(probe, reinterpret_cast<const sockaddr*>(&address), sizeof address);
+  const int rc = connect(probe.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address);
   const int err = errno;
   if (rc == 0) {
     ucred cred{};
     socklen_t len = sizeof cred;
     std::string who = "another process";
-    if (getsockopt(probe, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
+    if (getsockopt(probe.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
       who = fmt::format("another process (pid {})", cred.pid);
     }
-    close(probe);
     throw SocketError(
         fmt::format("{} is live: {} is serving it, probably another omegad; stop it "
                     "first (systemctl stop omegad) or choose another server.socket "
                     "/ --socket",
                     path, who));
   }
-  close(probe);
+  probe.reset();
   if (err != ECONNREFUSED) {
     throw SocketError(
         fmt::format("cannot probe existing socket {}: {}; remove it if no omegad is "
@@ -96,7 +95,7 @@ ListenSocket ListenSocket::open(const std::string& path, mode_t mode, const std:
   fcntl(fd, F_SETFL, flags | O_NONBLOCK);
   fcntl(fd, F_SETFD, FD_CLOEXEC);
   ListenSocket socket;
-  socket.fd_ = fd;
+  socket.fd_.reset(fd);
   socket.activated_ = true;
   sockaddr_un address{};
   socklen_t len = sizeof address;
@@ -118,12 +117,13 @@ ListenSocket ListenSocket::create(const std::string& path, mode_t mode, const st
                     path, parent.string()));
   }
   clear_path(path, socket.removed_stale_);
-  socket.fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (socket.fd_ < 0) throw SocketError(fmt::format("socket(): {}", std::strerror(errno)));
+  socket.fd_.reset(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+  if (!socket.fd_) throw SocketError(fmt::format("socket(): {}", std::strerror(errno)));
   // Bind with the final permissions already in place: no window in which the
   // socket exists with the umask's (maybe wider) mode.
   const mode_t old_umask = umask(static_cast<mode_t>(~mode & 0777));
-  const int rc = bind(socket.fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address);
+  const int rc =
+      bind(socket.fd_.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address);
   const int err = errno;
   umask(old_umask);
   if (rc != 0) {
@@ -150,14 +150,14 @@ ListenSocket ListenSocket::create(const std::string& path, mode_t mode, const st
                       path, group, std::strerror(errno)));
     }
   }
-  if (listen(socket.fd_, kBacklog) != 0) {
+  if (listen(socket.fd_.get(), kBacklog) != 0) {
     throw SocketError(fmt::format("listen on {}: {}", path, std::strerror(errno)));
   }
   return socket;
 }
 
 ListenSocket::ListenSocket(ListenSocket&& other) noexcept
-    : fd_(std::exchange(other.fd_, -1)),
+    : fd_(std::move(other.fd_)),
       path_(std::move(other.path_)),
       activated_(other.activated_),
       removed_stale_(other.removed_stale_) {
@@ -165,12 +165,12 @@ ListenSocket::ListenSocket(ListenSocket&& other) noexcept
 }
 
 ListenSocket::~ListenSocket() {
-  if (fd_ >= 0) ::close(fd_);
+  fd_.reset();
   if (!activated_ && !path_.empty()) unlink(path_.c_str());
 }
 
 int ListenSocket::release_fd() noexcept {
-  return std::exchange(fd_, -1);
+  return fd_.release();
 }
 
 }  // namespace omega::service

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "posix/unique_fd.hpp"
+
 namespace omega::service {
 
 /// Thrown with a message that names the path, the problem and the fix.
@@ -38,7 +40,7 @@ class ListenSocket {
  private:
   ListenSocket() = default;
 
-  int fd_ = -1;
+  UniqueFd fd_;
   std::string path_;
   bool activated_ = false;  ///< systemd owns the path: never unlink it
   bool removed_stale_ = false;

@@ -48,11 +48,11 @@ MonoNs clock_ns(clockid_t id) {
 }  // namespace
 
 struct Server::Client {
-  Client(std::uint64_t id_, int fd_, std::size_t queue_bytes)
-      : id(id_), fd(fd_), out(queue_bytes) {}
+  Client(std::uint64_t id_, UniqueFd fd_, std::size_t queue_bytes)
+      : id(id_), fd(std::move(fd_)), out(queue_bytes) {}
 
   std::uint64_t id;
-  int fd;
+  UniqueFd fd;
   std::string label;
   std::string input;
   bool discarding = false;  ///< inside an oversized line: skip to its newline
@@ -81,38 +81,31 @@ Server::Server(ServerOptions options, const Publisher& publisher, StatusFn statu
       status_(std::move(status)),
       log_(std::move(logger)),
       repeats_(options_.repeat_log_interval_ns) {
-  epoll_fd_ = epoll_create1(EPOLL_CLOEXEC);
-  if (epoll_fd_ < 0) fail_errno("epoll_create1");
-  stop_fd_ = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-  if (stop_fd_ < 0) fail_errno("eventfd");
+  epoll_fd_.reset(epoll_create1(EPOLL_CLOEXEC));
+  if (!epoll_fd_) fail_errno("epoll_create1");
+  stop_fd_.reset(eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
+  if (!stop_fd_) fail_errno("eventfd");
   epoll_event ev{};
   ev.events = EPOLLIN;
   ev.data.u64 = kStopId;
-  if (epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, stop_fd_, &ev) != 0) fail_errno("epoll_ctl");
+  if (epoll_ctl(epoll_fd_.get(), EPOLL_CTL_ADD, stop_fd_.get(), &ev) != 0) fail_errno("epoll_ctl");
 }
 
-Server::~Server() {
-  for (auto& [id, client] : clients_) {
-    if (!client->closed) ::close(client->fd);
-  }
-  if (listen_fd_ >= 0) ::close(listen_fd_);
-  ::close(stop_fd_);
-  ::close(epoll_fd_);
-}
+Server::~Server() = default;
 
 void Server::listen_on(int fd) {
-  listen_fd_ = fd;
+  listen_fd_.reset(fd);
   epoll_event ev{};
   ev.events = EPOLLIN;
   ev.data.u64 = kListenId;
-  if (epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &ev) != 0) fail_errno("epoll_ctl(listener)");
+  if (epoll_ctl(epoll_fd_.get(), EPOLL_CTL_ADD, fd, &ev) != 0) fail_errno("epoll_ctl(listener)");
 }
 
 void Server::add_fd(int fd, std::function<void()> on_readable) {
   epoll_event ev{};
   ev.events = EPOLLIN;
   ev.data.u64 = kExtraBase + extra_fds_.size();
-  if (epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &ev) != 0) fail_errno("epoll_ctl(extra fd)");
+  if (epoll_ctl(epoll_fd_.get(), EPOLL_CTL_ADD, fd, &ev) != 0) fail_errno("epoll_ctl(extra fd)");
   extra_fds_.emplace_back(fd, std::move(on_readable));
 }
 
@@ -122,7 +115,7 @@ void Server::every(MonoNs period, TimerFn fn) {
 
 void Server::stop() noexcept {
   const std::uint64_t one = 1;
-  [[maybe_unused]] const ssize_t n = ::write(stop_fd_, &one, sizeof one);
+  [[maybe_unused]] const ssize_t n = ::write(stop_fd_.get(), &one, sizeof one);
 }
 
 void Server::run() {
@@ -135,7 +128,8 @@ void Server::run() {
     for (const auto& timer : timers_) deadline = std::min(deadline, timer.next);
     const MonoNs wait_ns = std::max<MonoNs>(0, deadline - now);
     const int timeout_ms = static_cast<int>((wait_ns + 999'999) / 1'000'000);
-    const int n = epoll_wait(epoll_fd_, events.data(), static_cast<int>(events.size()), timeout_ms);
+    const int n =
+        epoll_wait(epoll_fd_.get(), events.data(), static_cast<int>(events.size()), timeout_ms);
     if (n < 0 && errno != EINTR) fail_errno("epoll_wait");
     for (int i = 0; i < n; ++i) {
       const std::uint64_t id = events[static_cast<std::size_t>(i)].data.u64;
@@ -168,8 +162,8 @@ void Server::run() {
   }
   for (auto& [id, client] : clients_) {
     if (!client->closed) {
-      client->out.flush_to(client->fd);
-      ::close(client->fd);
+      client->out.flush_to(client->fd.get());
+      client->fd.reset();
       client->closed = true;
     }
   }
@@ -178,8 +172,8 @@ void Server::run() {
 
 void Server::accept_clients() {
   for (;;) {
-    const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
-    if (fd < 0) {
+    UniqueFd fd(accept4(listen_fd_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
+    if (!fd) {
       if (errno == EINTR) continue;
       if (errno != EAGAIN && errno != EWOULDBLOCK) {
         std::uint64_t suppressed = 0;
@@ -194,14 +188,14 @@ void Server::accept_clients() {
     count_clients();
     if (stats_.connected >= options_.max_clients) settle_hung_up();
     if (stats_.connected >= options_.max_clients) {
-      refuse(fd);
+      refuse(std::move(fd));
       continue;
     }
-    auto client =
-        std::make_unique<Client>(kClientBase + next_client_id_++, fd, options_.queue_bytes);
+    auto client = std::make_unique<Client>(kClientBase + next_client_id_++, std::move(fd),
+                                           options_.queue_bytes);
     ucred cred{};
     socklen_t len = sizeof cred;
-    if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
+    if (getsockopt(client->fd.get(), SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
       client->label =
           fmt::format("client {} (pid {}, uid {})", client->id - kClientBase, cred.pid, cred.uid);
     } else {
@@ -210,10 +204,9 @@ void Server::accept_clients() {
     epoll_event ev{};
     ev.events = EPOLLIN | EPOLLRDHUP;
     ev.data.u64 = client->id;
-    if (epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &ev) != 0) {
+    if (epoll_ctl(epoll_fd_.get(), EPOLL_CTL_ADD, client->fd.get(), &ev) != 0) {
       log_->error("cannot serve {}: epoll_ctl: {}", client->label, std::strerror(errno));
-      ::close(fd);
-      continue;
+      continue;  // the client goes, and its descriptor with it
     }
     ++stats_.accepted;
     log_->info("{} connected", client->label);
@@ -230,7 +223,7 @@ void Server::settle_hung_up() {
   // for places already free. Their remaining requests are answered as usual.
   for (auto& [id, client] : clients_) {
     if (client->closed) continue;
-    pollfd p{client->fd, POLLRDHUP, 0};
+    pollfd p{client->fd.get(), POLLRDHUP, 0};
     if (::poll(&p, 1, 0) == 1 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0) {
       on_client_event(
           *client, EPOLLIN | EPOLLRDHUP | ((p.revents & (POLLHUP | POLLERR)) != 0 ? EPOLLHUP : 0u));
@@ -239,14 +232,13 @@ void Server::settle_hung_up() {
   count_clients();
 }
 
-void Server::refuse(int fd) {
+void Server::refuse(UniqueFd fd) {
   ++stats_.refused;
   const std::string message = encode_error(
       fmt::format("too many clients: {} connected, server.max_clients = {}; try again later or "
                   "raise server.max_clients",
                   options_.max_clients, options_.max_clients));
-  [[maybe_unused]] const ssize_t n = send(fd, message.data(), message.size(), MSG_NOSIGNAL);
-  ::close(fd);
+  [[maybe_unused]] const ssize_t n = send(fd.get(), message.data(), message.size(), MSG_NOSIGNAL);
   std::uint64_t suppressed = 0;
   if (repeats_.allow("refused", clock_ns(CLOCK_MONOTONIC), suppressed)) {
     log_->warn("refused a client: server.max_clients = {} reached ({} more refusals suppressed)",
@@ -266,7 +258,7 @@ void Server::read_requests(Client& client) {
   std::array<char, kReadChunk> buffer;
   std::size_t budget = kReadBudget;
   while (budget > 0 && !client.closed && !client.read_closed) {
-    const ssize_t n = ::read(client.fd, buffer.data(), buffer.size());
+    const ssize_t n = ::read(client.fd.get(), buffer.data(), buffer.size());
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno == EAGAIN || errno == EWOULDBLOCK) break;
@@ -322,7 +314,7 @@ void Server::handle_line(Client& client, std::string_view line) {
     ++stats_.dropped_flooding;
     reply(client, encode_error(fmt::format("more than {} requests in one second; closing",
                                            options_.max_requests_per_second)));
-    client.out.flush_to(client.fd);
+    client.out.flush_to(client.fd.get());
     close_client(client, "flooded requests");
     return;
   }
@@ -343,7 +335,7 @@ void Server::bad_request(Client& client, std::string_view message) {
     ++stats_.dropped_flooding;
     reply(client, encode_error(
                       fmt::format("{} bad requests in a row; closing", client.consecutive_errors)));
-    client.out.flush_to(client.fd);
+    client.out.flush_to(client.fd.get());
     close_client(client, "sent too many bad requests");
   }
 }
@@ -396,7 +388,7 @@ void Server::reply(Client& client, std::string_view message) {
 
 void Server::flush(Client& client) {
   if (client.closed) return;
-  if (client.out.flush_to(client.fd) < 0) {
+  if (client.out.flush_to(client.fd.get()) < 0) {
     close_client(client, fmt::format("write failed: {}", std::strerror(errno)));
     return;
   }
@@ -412,7 +404,7 @@ void Server::update_interest(Client& client) {
   epoll_event ev{};
   ev.events = (client.read_closed ? 0u : (EPOLLIN | EPOLLRDHUP)) | (want_write ? EPOLLOUT : 0u);
   ev.data.u64 = client.id;
-  epoll_ctl(epoll_fd_, EPOLL_CTL_MOD, client.fd, &ev);
+  epoll_ctl(epoll_fd_.get(), EPOLL_CTL_MOD, client.fd.get(), &ev);
   client.want_write = want_write;
 }
 
@@ -467,7 +459,7 @@ void Server::drain_publisher(MonoNs now) {
       }
       if (client.out.free_space() < open.size() + 32) {
         // Full: hand what is queued to the socket's own buffer first.
-        if (client.out.flush_to(client.fd) < 0) {
+        if (client.out.flush_to(client.fd.get()) < 0) {
           close_client(client, fmt::format("write failed: {}", std::strerror(errno)));
           continue;
         }
@@ -532,8 +524,8 @@ void Server::check_stalls(MonoNs now) {
 
 void Server::close_client(Client& client, std::string_view why) {
   if (client.closed) return;
-  epoll_ctl(epoll_fd_, EPOLL_CTL_DEL, client.fd, nullptr);
-  ::close(client.fd);
+  epoll_ctl(epoll_fd_.get(), EPOLL_CTL_DEL, client.fd.get(), nullptr);
+  client.fd.reset();
   client.closed = true;
   log_->info("{} disconnected: {}", client.label, why);
 }

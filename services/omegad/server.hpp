@@ -25,6 +25,7 @@
 #include "omegad/logging.hpp"
 #include "omegad/protocol.hpp"
 #include "omegad/publisher.hpp"
+#include "posix/unique_fd.hpp"
 
 namespace omega::service {
 
@@ -104,7 +105,7 @@ class Server {
 
   void accept_clients();
   void settle_hung_up();
-  void refuse(int fd);
+  void refuse(UniqueFd fd);
   void on_client_event(Client& client, std::uint32_t events);
   void read_requests(Client& client);
   void handle_line(Client& client, std::string_view line);
@@ -130,9 +131,9 @@ class Server {
   std::optional<MonoNs> last_reload_ns_;
   std::shared_ptr<spdlog::logger> log_;
   RepeatLimiter repeats_;
-  int epoll_fd_ = -1;
-  int stop_fd_ = -1;
-  int listen_fd_ = -1;
+  UniqueFd epoll_fd_;
+  UniqueFd stop_fd_;
+  UniqueFd listen_fd_;
   std::vector<std::pair<int, std::function<void()>>> extra_fds_;
   std::vector<Timer> timers_;
   std::unordered_map<std::uint64_t, std::unique_ptr<Client>> clients_;

@@ -25,8 +25,8 @@ RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader&
       with_reference_(header.reference != ReferenceSource::kNone),
       flush_period_ns_(static_cast<MonoNs>(std::llround(flush_period_s * 1e9))) {
   const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (overwrite ? O_TRUNC : O_EXCL);
-  fd_ = ::open(path.c_str(), flags, 0644);
-  if (fd_ < 0) {
+  fd_.reset(::open(path.c_str(), flags, 0644));
+  if (!fd_) {
     const int error = errno;
     if (error == EEXIST) {
       throw RecordingError(fmt::format(
@@ -50,7 +50,7 @@ RecordingWriter::~RecordingWriter() {
 }
 
 void RecordingWriter::append(const RecordedPair& row) {
-  if (fd_ < 0) throw RecordingError(fmt::format("{} is closed; nothing more can be added", path_));
+  if (!fd_) throw RecordingError(fmt::format("{} is closed; nothing more can be added", path_));
   append_row(buffer_, row, with_reference_);
   ++rows_;
   const MonoNs tick = row.pair.tick_ns;
@@ -67,7 +67,7 @@ void RecordingWriter::append(const RecordedPair& row) {
 void RecordingWriter::write_all(const std::string& bytes) {
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    const ssize_t n = ::write(fd_.get(), bytes.data() + done, bytes.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
       const int error = errno;
@@ -75,8 +75,7 @@ void RecordingWriter::write_all(const std::string& bytes) {
       // write this buffer from its start after the part already on the disk
       // and leave a broken line in the middle of the file. Closed now, the
       // file ends at most in one cut line, which the reader ignores.
-      ::close(fd_);
-      fd_ = -1;
+      fd_.reset();
       buffer_.clear();
       throw RecordingError(fmt::format(
           "writing {} failed: {}; the rows written before are intact (free space on that disk, "
@@ -88,31 +87,28 @@ void RecordingWriter::write_all(const std::string& bytes) {
 }
 
 void RecordingWriter::flush() {
-  if (fd_ < 0) return;
+  if (!fd_) return;
   if (!buffer_.empty()) {
     write_all(buffer_);
     buffer_.clear();
   }
-  if (::fdatasync(fd_) != 0 && errno != EINVAL && errno != EROFS) {
+  if (::fdatasync(fd_.get()) != 0 && errno != EINVAL && errno != EROFS) {
     throw RecordingError(
         fmt::format("syncing {} to its disk failed: {}", path_, std::strerror(errno)));
   }
 }
 
 void RecordingWriter::close() {
-  if (fd_ < 0) return;
+  if (!fd_) return;
   try {
     flush();
   } catch (...) {
-    ::close(fd_);
-    fd_ = -1;
+    fd_.reset();
     throw;
   }
-  if (::close(fd_) != 0) {
-    fd_ = -1;
+  if (fd_.close() != 0) {
     throw RecordingError(fmt::format("closing {} failed: {}", path_, std::strerror(errno)));
   }
-  fd_ = -1;
 }
 
 }  // namespace omega::recording

@@ -7,6 +7,7 @@
 
 #include <string>
 
+#include "posix/unique_fd.hpp"
 #include "recording/format.hpp"
 
 namespace omega::recording {
@@ -43,7 +44,7 @@ class RecordingWriter {
   void write_all(const std::string& bytes);
 
   std::string path_;
-  int fd_ = -1;
+  UniqueFd fd_;
   bool with_reference_ = false;
   MonoNs flush_period_ns_;
   MonoNs last_flush_tick_ns_ = 0;

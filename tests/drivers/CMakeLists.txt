@@ -6,3 +6,4 @@ omega_add_gtest(gpio_libgpiod_test SOURCES gpio_libgpiod_test.cpp LIBS omega_dri
 target_compile_definitions(gpio_libgpiod_test PRIVATE OMEGA_EXPECTED_GPIOD_VERSION="${GPIODCXX_VERSION}")
 omega_add_gtest(acquisition_test SOURCES acquisition_test.cpp LIBS omega_drivers omega_test_allocation_counter)
 omega_add_gtest(acquisition_fake_chips_test SOURCES acquisition_fake_chips_test.cpp LIBS omega_drivers)
+omega_add_gtest(unique_fd_test SOURCES unique_fd_test.cpp LIBS omega_posix)
