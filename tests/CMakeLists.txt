@@ -34,6 +34,19 @@ function(omega_add_gtest name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES ${properties})
 endfunction()
 
+# omega_add_python_test(NAME LABEL TIMEOUT SCRIPT [args...])
+# A test that is a Python script. Without python3 it is still registered, and
+# fails saying why: it must never silently vanish.
+function(omega_add_python_test name label timeout)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} ${ARGN})
+  else()
+    add_test(NAME ${name} COMMAND sh -c "echo 'python3 not found: install python3 for ${name}'; exit 1")
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${timeout} LABELS ${label})
+endfunction()
+
 add_subdirectory(units)
 add_subdirectory(calibration)
 add_subdirectory(filter)
