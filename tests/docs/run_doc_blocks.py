@@ -7,6 +7,8 @@ blocks and runs them, so a page that drifts from the tools fails the suite.
   ```sh       each line (with its backslash continuations and here-documents)
               is run by bash in order; the block fails on the first non-zero
               exit status. Nothing printed is compared.
+  ```python   run whole by python3, with the Python client
+              (services/clients/python) on its path; it must exit 0.
   ```console  a transcript: "$ COMMAND" lines, each followed by the output the
               page shows for it. The output must match, line for line, with
               dates and clock times masked; "..." inside a line matches any
@@ -23,7 +25,8 @@ A comment on the line before a block's fence changes how it is run:
                                    for the block; OMEGAD_SOCKET names it
   <!-- doc-test: stop-after N -->  a command still running after N seconds
                                    gets SIGINT, as Ctrl-C would, and must
-                                   then exit with status 0
+                                   then exit with status 0 (or 130, the
+                                   shell's status for a Ctrl-C)
   <!-- doc-test: numbers R -->     numbers in a transcript's output may differ
                                    from the page's by the fraction R (0.02:
                                    2 %) or by one unit of the page's last digit
@@ -111,7 +114,7 @@ def read_blocks(source, doc):
 
 
 def runnable(block):
-    return block.lang in ("sh", "console") or "file" in block.directives
+    return block.lang in ("sh", "console", "python") or "file" in block.directives
 
 
 def split_script(text):
@@ -202,6 +205,7 @@ class Runner:
         env["PATH"] = os.path.join(self.build, "services") + os.pathsep + env.get("PATH", "")
         env["LC_ALL"] = "C.UTF-8"
         env["COLUMNS"] = "100"
+        env["PYTHONPATH"] = os.path.join(self.source, "services", "clients", "python")
         env.pop("OMEGAD_SOCKET", None)
         if socket:
             env["OMEGAD_SOCKET"] = socket
@@ -279,6 +283,8 @@ class Runner:
         try:
             if block.lang == "console":
                 self.run_transcript(block, work, env)
+            elif block.lang == "python":
+                self.run_python(block, work, env)
             else:
                 self.run_script(block, work, env)
         finally:
@@ -296,10 +302,26 @@ class Runner:
             if silent and out:
                 self.fail(block, f"{command!r} must print nothing; it printed:\n{out}")
                 return
-            if not silent and status != 0:
+            if not silent and status not in self.good_statuses(block):
                 self.fail(block, f"{command!r} exited with status {status}:\n{out}")
                 return
         print(f"ok   {block.where()}", flush=True)
+
+    def run_python(self, block, work, env):
+        script = os.path.join(work, f"block-{block.line}.py")
+        with open(script, "w", encoding="utf-8") as f:
+            f.write(block.text)
+        status, out, problem = self.run_command(f"python3 {script}", work, env,
+                                                block.option("stop-after"))
+        if problem or status not in self.good_statuses(block):
+            self.fail(block, f"the Python block {problem or f'exited with status {status}'}:\n{out}")
+            return
+        print(f"ok   {block.where()}", flush=True)
+
+    @staticmethod
+    def good_statuses(block):
+        # A command stopped by Ctrl-C may end as the shell reports it.
+        return (0, 130, -signal.SIGINT) if block.option("stop-after") else (0,)
 
     def run_transcript(self, block, work, env):
         tolerance = block.option("numbers")
