@@ -6,12 +6,14 @@
 // (fake_gpio.hpp) implement the same interfaces for tests and the simulated rig.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 
+#include "omega/names.hpp"
 #include "omega/types.hpp"
 
 namespace omega {
@@ -24,6 +26,12 @@ struct GpioLineSpec {
 };
 
 enum class GpioEdge : std::uint8_t { kRising, kFalling, kBoth };
+/// One table, both directions (omega/names.hpp).
+inline constexpr std::array<NamedValue<GpioEdge>, 3> kGpioEdgeNames{{
+    {GpioEdge::kRising, "rising"},
+    {GpioEdge::kFalling, "falling"},
+    {GpioEdge::kBoth, "both"},
+}};
 enum class GpioBias : std::uint8_t { kAsIs, kDisabled, kPullUp, kPullDown };
 
 std::string_view to_string(GpioEdge edge) noexcept;

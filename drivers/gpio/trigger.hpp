@@ -1,9 +1,11 @@
 // A Trigger hands out ticks: the instants at which both chips are sampled.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string_view>
 
+#include "omega/names.hpp"
 #include "omega/types.hpp"
 
 namespace omega {
@@ -19,6 +21,12 @@ enum class TriggerMode : std::uint8_t {
   kGpioIn,   ///< edges on an input line (external timer, PWM loop-back, a chip's INT)
   kTimer,    ///< no wiring at all: pairs are not hardware-synchronous
 };
+/// The modes' names ([trigger] mode, STATUS): one table, both directions.
+inline constexpr std::array<NamedValue<TriggerMode>, 3> kTriggerModeNames{{
+    {TriggerMode::kGpioOut, "gpio-out"},
+    {TriggerMode::kGpioIn, "gpio-in"},
+    {TriggerMode::kTimer, "timer"},
+}};
 
 std::string_view to_string(TriggerMode mode) noexcept;
 

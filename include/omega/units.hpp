@@ -5,10 +5,12 @@
 // (RM-MPU-9150A, section 4.4/4.5 FS_SEL / AFS_SEL, 4.18 TEMP_OUT).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string_view>
 
+#include "omega/names.hpp"
 #include "omega/types.hpp"
 
 namespace omega {
@@ -25,6 +27,22 @@ double gyro_lsb_per_dps(GyroRange range);
 /// Full-scale magnitude in SI: m/s^2 and rad/s.
 double accel_full_scale_mps2(AccelRange range);
 double gyro_full_scale_radps(GyroRange range);
+
+/// The ranges' names in configurations, calibration records, recordings and
+/// STATUS: one table each, both directions (omega/names.hpp).
+inline constexpr std::array<NamedValue<AccelRange>, 4> kAccelRangeNames{{
+    {AccelRange::k2g, "2g"},
+    {AccelRange::k4g, "4g"},
+    {AccelRange::k8g, "8g"},
+    {AccelRange::k16g, "16g"},
+}};
+/// Degrees per second.
+inline constexpr std::array<NamedValue<GyroRange>, 4> kGyroRangeNames{{
+    {GyroRange::k250dps, "250"},
+    {GyroRange::k500dps, "500"},
+    {GyroRange::k1000dps, "1000"},
+    {GyroRange::k2000dps, "2000"},
+}};
 
 /// Parses "2g"/"4g"/"8g"/"16g" and "250"/"500"/"1000"/"2000" (degrees per second).
 std::optional<AccelRange> parse_accel_range(std::string_view text);

@@ -35,39 +35,19 @@ double gyro_full_scale_radps(GyroRange range) {
 }
 
 std::optional<AccelRange> parse_accel_range(std::string_view text) {
-  if (text == "2g") return AccelRange::k2g;
-  if (text == "4g") return AccelRange::k4g;
-  if (text == "8g") return AccelRange::k8g;
-  if (text == "16g") return AccelRange::k16g;
-  return std::nullopt;
+  return value_in<AccelRange>(kAccelRangeNames, text);
 }
 
 std::optional<GyroRange> parse_gyro_range(std::string_view text) {
-  if (text == "250") return GyroRange::k250dps;
-  if (text == "500") return GyroRange::k500dps;
-  if (text == "1000") return GyroRange::k1000dps;
-  if (text == "2000") return GyroRange::k2000dps;
-  return std::nullopt;
+  return value_in<GyroRange>(kGyroRangeNames, text);
 }
 
 std::string_view to_string(AccelRange range) {
-  switch (range) {
-    case AccelRange::k2g: return "2g";
-    case AccelRange::k4g: return "4g";
-    case AccelRange::k8g: return "8g";
-    case AccelRange::k16g: return "16g";
-  }
-  return "?";
+  return name_in<AccelRange>(kAccelRangeNames, range);
 }
 
 std::string_view to_string(GyroRange range) {
-  switch (range) {
-    case GyroRange::k250dps: return "250";
-    case GyroRange::k500dps: return "500";
-    case GyroRange::k1000dps: return "1000";
-    case GyroRange::k2000dps: return "2000";
-  }
-  return "?";
+  return name_in<GyroRange>(kGyroRangeNames, range);
 }
 
 double temperature_from_raw(std::int16_t raw) {
