@@ -283,22 +283,13 @@ const toml::table* section(const toml::table& root, std::string_view name, Error
 
 void read_sensors(const toml::table* t, SensorsConfig& c, Errors& e) {
   TableReader r(t, "sensors", e);
-  r.choice("source", c.source,
-           {{"hardware", SensorSource::kHardware}, {"simulated", SensorSource::kSimulated}});
+  r.named("source", c.source, kSensorSourceNames);
   r.string("bus", c.bus, false);
   r.integer("bus_khz", c.bus_khz, 10, 1000, " kHz (the MPU-9150 supports up to 400)");
   read_address(r, "address_1", c.addresses[0]);
   read_address(r, "address_2", c.addresses[1]);
-  r.choice("accel_range", c.accel_range,
-           {{"2g", AccelRange::k2g},
-            {"4g", AccelRange::k4g},
-            {"8g", AccelRange::k8g},
-            {"16g", AccelRange::k16g}});
-  r.choice("gyro_range", c.gyro_range,
-           {{"250", GyroRange::k250dps},
-            {"500", GyroRange::k500dps},
-            {"1000", GyroRange::k1000dps},
-            {"2000", GyroRange::k2000dps}});
+  r.named("accel_range", c.accel_range, kAccelRangeNames);
+  r.named("gyro_range", c.gyro_range, kGyroRangeNames);
   r.integer("dlpf_cfg", c.dlpf_cfg, 0, 6, " (DLPF_CFG; 1 = 184 Hz accelerometer bandwidth)");
   r.integer("sample_rate_hz", c.sample_rate_hz, 4, 8000, " Hz");
   // "external-19m" is how the key spelt 19.2 MHz before it took the
@@ -310,13 +301,11 @@ void read_sensors(const toml::table* t, SensorsConfig& c, Errors& e) {
 
 void read_trigger(const toml::table* t, TriggerConfig& c, Errors& e) {
   TableReader r(t, "trigger", e);
-  r.choice("mode", c.mode,
-           {{"gpio-out", TriggerKind::kGpioOut},
-            {"gpio-in", TriggerKind::kGpioIn},
-            {"timer", TriggerKind::kTimer}});
+  r.named("mode", c.mode, kTriggerModeNames);
   r.string("chip", c.chip, false);
   r.string("line", c.line, false);
-  r.choice("edge", c.edge, {{"rising", EdgeKind::kRising}, {"falling", EdgeKind::kFalling}});
+  // A trigger counts one edge per tick: the table's first two, never "both".
+  r.named("edge", c.edge, std::span(kGpioEdgeNames).first<2>());
 }
 
 void read_sampling(const toml::table* t, SamplingConfig& c, Errors& e) {
@@ -337,10 +326,7 @@ void read_filter(const toml::table* t, FilterConfig& c, Errors& e) {
 
 void read_estimator(const toml::table* t, EstimatorConfig& c, Errors& e) {
   TableReader r(t, "estimator", e);
-  r.choice("kind", c.kind,
-           {{"fused", EstimatorKind::kFused},
-            {"centripetal", EstimatorKind::kCentripetal},
-            {"tangential", EstimatorKind::kTangential}});
+  r.named("kind", c.kind, kEstimatorKindNames);
   r.vec3("baseline_m", c.baseline_m, " metres, d = p2 - p1 in sensor 1's axes");
   r.vec3("sign_axis", c.sign_axis, ", a direction perpendicular to baseline_m");
   r.number("residual_bias_mg", c.residuals.bias_mg, 0.0, 200.0,
@@ -360,11 +346,7 @@ void read_calibration(const toml::table* t, CalibrationFileConfig& c, Errors& e)
 void read_record(const toml::table* t, RecordConfig& c, Errors& e) {
   TableReader r(t, "record", e);
   r.string("file", c.file);
-  r.choice("reference", c.reference,
-           {{"auto", RecordReference::kAuto},
-            {"none", RecordReference::kNone},
-            {"gyro1", RecordReference::kGyro1},
-            {"truth", RecordReference::kTruth}});
+  r.named("reference", c.reference, kRecordReferenceNames);
 }
 
 void read_realtime(const toml::table* t, RealtimeConfig& c, Errors& e) {
@@ -435,15 +417,7 @@ void read_faults(TableReader& parent, std::vector<SimFault>& out, Errors& e) {
     }
     SimFault fault;
     TableReader r(table, name, e);
-    r.choice("kind", fault.kind,
-             {{"nack", SimFaultKind::kNack},
-              {"timeout", SimFaultKind::kTimeout},
-              {"reset", SimFaultKind::kReset},
-              {"vanish", SimFaultKind::kVanish},
-              {"stuck", SimFaultKind::kStuck},
-              {"saturate", SimFaultKind::kSaturate},
-              {"fsync", SimFaultKind::kFsync},
-              {"jitter", SimFaultKind::kJitter}});
+    r.named("kind", fault.kind, kSimFaultKindNames);
     r.integer("sensor", fault.sensor, 1, 2, " (sensor 1 or 2)");
     r.number("at_s", fault.at_s, 0.0, 1e6, " seconds after start-up");
     r.number("for_s", fault.for_s, 0.0, 1e6, " seconds");
@@ -481,11 +455,7 @@ void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
   r.number("damping_per_s", c.damping_per_s, 0.0, 10.0, " per second");
   r.number("rerelease_period_s", c.rerelease_period_s, 1.0, 86400.0, " seconds");
   r.integer("seed", c.seed, 0, std::numeric_limits<std::int64_t>::max(), "");
-  r.choice("sensor_errors", c.sensor_errors,
-           {{"residual", SimErrors::kResidual},
-            {"noise", SimErrors::kNoise},
-            {"none", SimErrors::kNone},
-            {"uncalibrated", SimErrors::kUncalibrated}});
+  r.named("sensor_errors", c.sensor_errors, kSimErrorsNames);
   r.number("clock_error_ppm", c.clock_error_ppm, -1000.0, 1000.0, " ppm");
   r.number("stall_trigger_at_s", c.stall_trigger_at_s, 0.0, 1e6,
            " seconds after start (0 = never)");
@@ -568,7 +538,7 @@ void cross_check(const toml::table& root, const Config& c, Errors& e) {
                     "(set by the AD0 pin)",
                     c.sensors.addresses[1]));
   }
-  if (c.sensors.source == SensorSource::kSimulated && c.trigger.mode == TriggerKind::kGpioIn) {
+  if (c.sensors.source == SensorSource::kSimulated && c.trigger.mode == TriggerMode::kGpioIn) {
     add("trigger", "mode",
         "\"gpio-in\" given with sensors.source = \"simulated\"; allowed: \"gpio-out\" (drives the "
         "simulated FSYNC line) or \"timer\": nothing produces input edges in simulation");
@@ -661,54 +631,19 @@ ConfigResult load_config(const std::filesystem::path& file) {
 }
 
 std::string_view to_string(SensorSource source) noexcept {
-  return source == SensorSource::kHardware ? "hardware" : "simulated";
-}
-std::string_view to_string(TriggerKind kind) noexcept {
-  switch (kind) {
-    case TriggerKind::kGpioOut: return "gpio-out";
-    case TriggerKind::kGpioIn: return "gpio-in";
-    case TriggerKind::kTimer: return "timer";
-  }
-  return "?";
+  return name_in<SensorSource>(kSensorSourceNames, source);
 }
 std::string_view to_string(EstimatorKind kind) noexcept {
-  switch (kind) {
-    case EstimatorKind::kFused: return "fused";
-    case EstimatorKind::kCentripetal: return "centripetal";
-    case EstimatorKind::kTangential: return "tangential";
-  }
-  return "?";
+  return name_in<EstimatorKind>(kEstimatorKindNames, kind);
 }
 std::string_view to_string(SimErrors errors) noexcept {
-  switch (errors) {
-    case SimErrors::kResidual: return "residual";
-    case SimErrors::kNoise: return "noise";
-    case SimErrors::kNone: return "none";
-    case SimErrors::kUncalibrated: return "uncalibrated";
-  }
-  return "?";
+  return name_in<SimErrors>(kSimErrorsNames, errors);
 }
 std::string_view to_string(SimFaultKind kind) noexcept {
-  switch (kind) {
-    case SimFaultKind::kNack: return "nack";
-    case SimFaultKind::kTimeout: return "timeout";
-    case SimFaultKind::kReset: return "reset";
-    case SimFaultKind::kVanish: return "vanish";
-    case SimFaultKind::kStuck: return "stuck";
-    case SimFaultKind::kSaturate: return "saturate";
-    case SimFaultKind::kFsync: return "fsync";
-    case SimFaultKind::kJitter: return "jitter";
-  }
-  return "?";
+  return name_in<SimFaultKind>(kSimFaultKindNames, kind);
 }
 std::string_view to_string(RecordReference reference) noexcept {
-  switch (reference) {
-    case RecordReference::kAuto: return "auto";
-    case RecordReference::kNone: return "none";
-    case RecordReference::kGyro1: return "gyro1";
-    case RecordReference::kTruth: return "truth";
-  }
-  return "?";
+  return name_in<RecordReference>(kRecordReferenceNames, reference);
 }
 
 }  // namespace omega::service

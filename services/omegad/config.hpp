@@ -15,20 +15,41 @@
 #include <string>
 #include <vector>
 
+#include "gpio/gpio_line.hpp"
+#include "gpio/trigger.hpp"
 #include "mpu9150/mpu9150.hpp"
 #include "omega/estimators.hpp"
+#include "omega/names.hpp"
 #include "omega/types.hpp"
 #include "omega/units.hpp"
 
 namespace omega::service {
 
+// The configuration's own choices, each with one table of names that the
+// reader, to_string() and STATUS share (omega/names.hpp). The trigger's mode
+// and edge, the ranges and the clock source are the drivers' and the core's
+// enums, read by their own tables.
 enum class SensorSource : std::uint8_t { kHardware, kSimulated };
-enum class TriggerKind : std::uint8_t { kGpioOut, kGpioIn, kTimer };
+inline constexpr std::array<NamedValue<SensorSource>, 2> kSensorSourceNames{{
+    {SensorSource::kHardware, "hardware"},
+    {SensorSource::kSimulated, "simulated"},
+}};
 enum class EstimatorKind : std::uint8_t { kFused, kCentripetal, kTangential };
-enum class EdgeKind : std::uint8_t { kRising, kFalling };
+inline constexpr std::array<NamedValue<EstimatorKind>, 3> kEstimatorKindNames{{
+    {EstimatorKind::kFused, "fused"},
+    {EstimatorKind::kCentripetal, "centripetal"},
+    {EstimatorKind::kTangential, "tangential"},
+}};
 /// What the simulated chips add to the truth: what remains after a good
-/// calibration (bias, scale, misalignment) plus white noise; noise only; nothing.
+/// calibration (bias, scale, misalignment) plus white noise; noise only;
+/// nothing; the errors of parts fresh from the reel.
 enum class SimErrors : std::uint8_t { kResidual, kNoise, kNone, kUncalibrated };
+inline constexpr std::array<NamedValue<SimErrors>, 4> kSimErrorsNames{{
+    {SimErrors::kResidual, "residual"},
+    {SimErrors::kNoise, "noise"},
+    {SimErrors::kNone, "none"},
+    {SimErrors::kUncalibrated, "uncalibrated"},
+}};
 
 struct SensorsConfig {
   SensorSource source = SensorSource::kHardware;
@@ -50,11 +71,11 @@ struct SensorsConfig {
 };
 
 struct TriggerConfig {
-  TriggerKind mode = TriggerKind::kGpioOut;
+  TriggerMode mode = TriggerMode::kGpioOut;
   std::string chip = "gpiochip0";
   /// A line name ("GPIO17") or an offset ("17").
   std::string line = "GPIO17";
-  EdgeKind edge = EdgeKind::kRising;  ///< gpio-in only
+  GpioEdge edge = GpioEdge::kRising;  ///< gpio-in only; one edge per tick, so never kBoth
 };
 
 struct SamplingConfig {
@@ -100,6 +121,12 @@ enum class RecordReference : std::uint8_t {
   kGyro1,  ///< sensor 1's gyro about estimator.sign_axis
   kTruth,  ///< the simulator's truth (simulated sensors only)
 };
+inline constexpr std::array<NamedValue<RecordReference>, 4> kRecordReferenceNames{{
+    {RecordReference::kAuto, "auto"},
+    {RecordReference::kNone, "none"},
+    {RecordReference::kGyro1, "gyro1"},
+    {RecordReference::kTruth, "truth"},
+}};
 
 /// The daemon's own recording of every pair, for unattended runs
 /// (docs/recording.md). Written by its own thread from the Publisher, so the
@@ -150,6 +177,16 @@ enum class SimFaultKind : std::uint8_t {
   kFsync,     ///< the FSYNC wire is broken: strobes are not latched
   kJitter,    ///< the trigger jitters: each tick (strobe and timestamp) up to jitter_us late
 };
+inline constexpr std::array<NamedValue<SimFaultKind>, 8> kSimFaultKindNames{{
+    {SimFaultKind::kNack, "nack"},
+    {SimFaultKind::kTimeout, "timeout"},
+    {SimFaultKind::kReset, "reset"},
+    {SimFaultKind::kVanish, "vanish"},
+    {SimFaultKind::kStuck, "stuck"},
+    {SimFaultKind::kSaturate, "saturate"},
+    {SimFaultKind::kFsync, "fsync"},
+    {SimFaultKind::kJitter, "jitter"},
+}};
 std::string_view to_string(SimFaultKind kind) noexcept;
 
 struct SimFault {
@@ -242,7 +279,6 @@ ConfigResult load_config(const std::filesystem::path& file);
 ConfigResult parse_config(std::string_view text, const std::string& name);
 
 std::string_view to_string(SensorSource source) noexcept;
-std::string_view to_string(TriggerKind kind) noexcept;
 std::string_view to_string(EstimatorKind kind) noexcept;
 std::string_view to_string(SimErrors errors) noexcept;
 std::string_view to_string(RecordReference reference) noexcept;

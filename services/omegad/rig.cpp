@@ -37,15 +37,6 @@ constexpr MonoNs kSimulatedTransferOverheadNs = 60'000;
 constexpr MonoNs kRealtimeWakeLatencyNs = 100'000;
 constexpr MonoNs kOrdinaryWakeLatencyNs = 500'000;
 
-TriggerMode trigger_mode(TriggerKind kind) {
-  switch (kind) {
-    case TriggerKind::kGpioOut: return TriggerMode::kGpioOut;
-    case TriggerKind::kGpioIn: return TriggerMode::kGpioIn;
-    case TriggerKind::kTimer: return TriggerMode::kTimer;
-  }
-  return TriggerMode::kTimer;
-}
-
 PeriodicTiming periodic_timing(const RigPlan& plan) {
   // Half a period late still makes the tick; later than that it is counted
   // missed rather than crowding the next one.
@@ -148,7 +139,7 @@ RigPlan plan_rig(const Config& config) {
           config.realtime.sched_fifo ? kRealtimeWakeLatencyNs : kOrdinaryWakeLatencyNs};
   // The timer strobes no FSYNC pin: there is no tag to prove, so no reason
   // to wait a sample period before reading.
-  plan.timing = config.trigger.mode == TriggerKind::kTimer ? plan_free_running_timing(timing)
+  plan.timing = config.trigger.mode == TriggerMode::kTimer ? plan_free_running_timing(timing)
                                                            : plan_sync_timing(timing);
   if (!plan.timing.feasible) {
     throw RigError(fmt::format("sampling.rate_hz = {} does not fit: {}", config.sampling.rate_hz,
@@ -314,7 +305,7 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
   FakeI2cBus* fake_bus = bus.get();
   bus_ = std::move(bus);
 
-  if (config.trigger.mode == TriggerKind::kGpioOut) {
+  if (config.trigger.mode == TriggerMode::kGpioOut) {
     auto line = std::make_unique<FakeGpioOutputLine>(
         fmt::format("simulated FSYNC line \"{}\"", config.trigger.line));
     for (auto& chip : chips_) {
@@ -365,12 +356,12 @@ void SensorRig::build_hardware(const Config& config, const RigPlan& plan, Clock&
     throw RigError(error.what());
   }
   TriggerSpec spec;
-  spec.mode = trigger_mode(config.trigger.mode);
+  spec.mode = config.trigger.mode;
   spec.period_ns = plan.tick_period_ns;
   spec.pulse_width_ns = plan.timing.strobe_width_ns;
   spec.max_lateness_ns = plan.tick_period_ns / 2;
   spec.line = GpioLineSpec{config.trigger.chip, config.trigger.line, "omegad"};
-  spec.edge = config.trigger.edge == EdgeKind::kRising ? GpioEdge::kRising : GpioEdge::kFalling;
+  spec.edge = config.trigger.edge;
   try {
     trigger_ = make_trigger(spec, clock);
   } catch (const GpioLineError& error) {

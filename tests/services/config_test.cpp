@@ -27,7 +27,7 @@ TEST(Config, EmptyFileGivesTheDocumentedDefaults) {
   EXPECT_EQ(c.sensors.bus, "/dev/i2c-1");
   EXPECT_EQ(c.sensors.addresses[0], 0x68);
   EXPECT_EQ(c.sensors.addresses[1], 0x69);
-  EXPECT_EQ(c.trigger.mode, TriggerKind::kGpioOut);
+  EXPECT_EQ(c.trigger.mode, TriggerMode::kGpioOut);
   EXPECT_EQ(c.sampling.rate_hz, 400);
   EXPECT_EQ(c.sensors.sample_rate_hz, 1000);
   EXPECT_EQ(c.sensors.bus_khz, 400);
@@ -51,7 +51,7 @@ TEST(Config, ShippedFilesAreValid) {
   }
   const Config pi = *load_config(std::string(OMEGA_SOURCE_DIR) + "/config/omegad.toml").config;
   EXPECT_EQ(pi.sensors.source, SensorSource::kHardware);
-  EXPECT_EQ(pi.trigger.mode, TriggerKind::kGpioOut);
+  EXPECT_EQ(pi.trigger.mode, TriggerMode::kGpioOut);
   EXPECT_EQ(pi.sensors.sample_rate_hz, 1000);
   const Config sim = *load_config(std::string(OMEGA_SOURCE_DIR) + "/config/sim.toml").config;
   EXPECT_EQ(sim.sensors.source, SensorSource::kSimulated);
@@ -89,7 +89,7 @@ queue_kib = 64
   EXPECT_EQ(c.sensors.addresses[0], 0x69);
   EXPECT_EQ(c.sensors.accel_range, AccelRange::k8g);
   EXPECT_EQ(c.sensors.gyro_range, GyroRange::k1000dps);
-  EXPECT_EQ(c.trigger.mode, TriggerKind::kTimer);
+  EXPECT_EQ(c.trigger.mode, TriggerMode::kTimer);
   EXPECT_EQ(c.sampling.rate_hz, 500);
   EXPECT_EQ(c.output.max_rate_hz, 250);
   EXPECT_DOUBLE_EQ(c.estimator.baseline_m.z(), 0.25);
@@ -188,6 +188,43 @@ TEST(Config, ChoiceListsTheAllowedNames) {
   const std::string error = only_error(parse_config("[trigger]\nmode = \"gpio\"\n", "c.toml"));
   EXPECT_THAT(error, HasSubstr("trigger.mode: \"gpio\" given (a string); allowed: one of "
                                "\"gpio-out\", \"gpio-in\", \"timer\""));
+}
+
+TEST(Config, ATriggerEdgeIsOneEdgeNeverBoth) {
+  const ConfigResult falling =
+      parse_config("[trigger]\nmode = \"gpio-in\"\nedge = \"falling\"\n", "e.toml");
+  ASSERT_TRUE(falling.config.has_value()) << falling.errors.front().to_string();
+  EXPECT_EQ(falling.config->trigger.edge, GpioEdge::kFalling);
+  const std::string error = only_error(parse_config("[trigger]\nedge = \"both\"\n", "e.toml"));
+  EXPECT_THAT(error, HasSubstr("trigger.edge: \"both\" given (a string); allowed: one of "
+                               "\"rising\", \"falling\""));
+}
+
+// The names a configuration accepts are the tables' own, so each name read
+// is the name STATUS and the logs print back.
+template <typename E, std::size_t N, typename Field>
+void expect_every_name_read(const std::array<NamedValue<E>, N>& table, const std::string& before,
+                            const std::string& key, Field field) {
+  for (const auto& [value, name] : table) {
+    const ConfigResult r =
+        parse_config(before + key + " = \"" + std::string(name) + "\"\n", "n.toml");
+    ASSERT_TRUE(r.config.has_value()) << key << " = " << name;
+    EXPECT_EQ(field(*r.config), value) << key << " = " << name;
+    EXPECT_EQ(to_string(value), name);
+  }
+}
+
+TEST(Config, EveryNameOfEachTableIsReadAsItsValue) {
+  expect_every_name_read(kTriggerModeNames, "[sensors]\nsource = \"hardware\"\n[trigger]\n", "mode",
+                         [](const Config& c) { return c.trigger.mode; });
+  expect_every_name_read(kAccelRangeNames, "[sensors]\n", "accel_range",
+                         [](const Config& c) { return c.sensors.accel_range; });
+  expect_every_name_read(kGyroRangeNames, "[sensors]\n", "gyro_range",
+                         [](const Config& c) { return c.sensors.gyro_range; });
+  expect_every_name_read(kEstimatorKindNames, "[estimator]\n", "kind",
+                         [](const Config& c) { return c.estimator.kind; });
+  expect_every_name_read(kSimErrorsNames, "[simulation]\n", "sensor_errors",
+                         [](const Config& c) { return c.simulation.sensor_errors; });
 }
 
 TEST(Config, AddressOtherThanTheTwoOfTheChipIsRefused) {
