@@ -1,6 +1,5 @@
 #include "acquisition/sync_acquisition.hpp"
 
-#include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
@@ -97,10 +96,10 @@ AcquireResult SyncAcquisition::next(SamplePair& out) noexcept {
   sensors_[0]->service();
   sensors_[1]->service();
 
-  // Judged by the second read's end, which is no earlier than either read's
+  // Judged by when the reads ended, which is no earlier than either read's
   // start: a read that began after the window always counts.
   if (hardware_sync_ && config_.tag_window_ns > 0 &&
-      std::max(reads[0].done_ns, reads[1].done_ns) > tick.t_ns + config_.tag_window_ns) {
+      reads_end > tick.t_ns + config_.tag_window_ns) {
     bump(late_pairs_);
   }
   if (reads_end > tick.t_ns + config_.tick_period_ns) {
