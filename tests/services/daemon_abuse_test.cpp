@@ -168,29 +168,41 @@ class AbusedDaemon : public ::testing::Test {
     return c.request(R"({"cmd":"status"})", "STATUS");
   }
 
-  /// The cadence under abuse, against the quiet figure of SetUp: the 90th
-  /// percentile of |interval - period| may grow by at most 10 % of the period
-  /// (0.5 ms at 200 Hz). The quiet figure itself is tens of microseconds of
-  /// machine noise, so 10 % of it would measure the machine, not the daemon;
-  /// and a shared virtual machine stalls now and then for milliseconds, which
-  /// moves the 99th percentile with or without clients (printed, not held).
-  /// Such a machine also has slow spells of seconds, which can fall on the
-  /// abuse and not on SetUp: over the bound, the quiet cadence is measured
-  /// again once the clients are gone, and the worse of the two quiet figures
-  /// is the reference. A daemon whose cadence suffers from its clients is
-  /// quiet again without them, and still fails.
-  void expect_cadence_kept(const GoodWatcher::Deviation& abused) {
-    double quiet_p90 = quiet_.p90_ns;
-    if (abused.p90_ns >= quiet_p90 + 0.1 * kPeriodNs) {
-      const GoodWatcher::Deviation again =
+  /// Runs one round of abuse (`round` does it and checks what it must, each
+  /// time) and holds the cadence under it against the quiet figure measured
+  /// just before: the 90th percentile of |interval - period| may grow by at
+  /// most 10 % of the period (0.5 ms at 200 Hz). The quiet figure itself is
+  /// tens of microseconds of machine noise, so 10 % of it would measure the
+  /// machine, not the daemon; and a shared virtual machine stalls now and then
+  /// for milliseconds, which moves the 99th percentile with or without
+  /// clients (printed, not held). Such a machine also has slow spells of
+  /// seconds, as when the suite's other half runs something heavy beside this
+  /// test: one can fall on a round of abuse and not on the quiet second before
+  /// it. So a round over the bound is run again, up to three rounds, each
+  /// against a quiet figure of its own. A daemon whose cadence suffers from
+  /// its clients fails every round; a slow spell does not last three.
+  /// Returns how many rounds ran, for the tests whose counters add up.
+  template <typename Round>
+  int expect_cadence_kept(Round&& round) {
+    constexpr int kRounds = 3;
+    GoodWatcher::Deviation quiet = quiet_;
+    for (int n = 1;; ++n) {
+      const GoodWatcher::Deviation abused = watcher_->deviation_during(round);
+      if (::testing::Test::HasFatalFailure()) return n;
+      const bool kept = abused.p90_ns < quiet.p90_ns + 0.1 * kPeriodNs;
+      std::printf(
+          "[ figure   ] round %d, period deviation p90/p99: quiet %.0f/%.0f us, abused "
+          "%.0f/%.0f us%s\n",
+          n, quiet.p90_ns / 1e3, quiet.p99_ns / 1e3, abused.p90_ns / 1e3, abused.p99_ns / 1e3,
+          kept ? "" : " (over the bound)");
+      if (kept || n == kRounds) {
+        EXPECT_LT(abused.p90_ns, quiet.p90_ns + 0.1 * kPeriodNs)
+            << "the cadence suffered from the clients in all " << n << " rounds";
+        return n;
+      }
+      quiet =
           watcher_->deviation_during([] { std::this_thread::sleep_for(std::chrono::seconds(2)); });
-      std::printf("[ figure   ] quiet again after the abuse: p90/p99 %.0f/%.0f us\n",
-                  again.p90_ns / 1e3, again.p99_ns / 1e3);
-      quiet_p90 = std::max(quiet_p90, again.p90_ns);
     }
-    std::printf("[ figure   ] period deviation p90/p99: quiet %.0f/%.0f us, abused %.0f/%.0f us\n",
-                quiet_.p90_ns / 1e3, quiet_.p99_ns / 1e3, abused.p90_ns / 1e3, abused.p99_ns / 1e3);
-    EXPECT_LT(abused.p90_ns, quiet_p90 + 0.1 * kPeriodNs);
   }
 
   TempDir dir_;
@@ -202,27 +214,27 @@ class AbusedDaemon : public ::testing::Test {
 
 TEST_F(AbusedDaemon, AThousandConnectDisconnectCycles) {
   const json before = status();
-  const GoodWatcher::Deviation abused = watcher_->deviation_during([this] {
+  const int rounds = expect_cadence_kept([this] {
     for (int i = 0; i < 1000; ++i) {
       LineClient c(daemon_->socket());
       ASSERT_TRUE(c.connected()) << "cycle " << i;
       if (i % 2 == 0) c.read_json();  // half of them wait for the greeting
     }
   });
-  expect_cadence_kept(abused);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const json after = status();
   EXPECT_GE(after["clients"]["accepted"].get<int>() - before["clients"]["accepted"].get<int>(),
-            1000);
+            1000 * rounds);
+  EXPECT_EQ(after["clients"]["refused"], before["clients"]["refused"]) << "none refused";
   EXPECT_EQ(after["clients"]["connected"], 2) << "the watcher and this status client";
   EXPECT_EQ(settled_fds(daemon_->pid(), fds_before_), fds_before_) << "no descriptor leaked";
 }
 
 TEST_F(AbusedDaemon, TwoHundredFiftySixClientsPastTheMaximumAreRefusedCleanly) {
-  std::vector<std::unique_ptr<LineClient>> crowd;
-  std::size_t accepted = 0;
-  std::size_t refused = 0;
-  const GoodWatcher::Deviation abused = watcher_->deviation_during([&] {
+  const int rounds = expect_cadence_kept([this] {
+    std::vector<std::unique_ptr<LineClient>> crowd;
+    std::size_t accepted = 0;
+    std::size_t refused = 0;
     for (int i = 0; i < 256; ++i) {
       crowd.push_back(std::make_unique<LineClient>(daemon_->socket()));
       ASSERT_TRUE(crowd.back()->connected()) << i;
@@ -236,21 +248,21 @@ TEST_F(AbusedDaemon, TwoHundredFiftySixClientsPastTheMaximumAreRefusedCleanly) {
         ++refused;
       }
     }
+    EXPECT_EQ(accepted, 63u) << "64 with the watcher";
+    EXPECT_EQ(refused, 256u - 63u);
+    crowd.clear();
+    // The daemon sees them gone at its next event; the next round needs room.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
   });
-  expect_cadence_kept(abused);
-  EXPECT_EQ(accepted, 63u) << "64 with the watcher";
-  EXPECT_EQ(refused, 256u - 63u);
-  crowd.clear();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const json after = status();  // there is room again
-  EXPECT_GE(after["clients"]["refused"].get<int>(), 193);
+  EXPECT_GE(after["clients"]["refused"].get<int>(), 193 * rounds);
   EXPECT_EQ(after["clients"]["connected"], 2);
   EXPECT_EQ(settled_fds(daemon_->pid(), fds_before_), fds_before_);
 }
 
 TEST_F(AbusedDaemon, WatchersThatNeverReadAreDroppedAndCostTheOthersNothing) {
-  std::vector<std::unique_ptr<LineClient>> stalled;
-  const GoodWatcher::Deviation abused = watcher_->deviation_during([&] {
+  const int rounds = expect_cadence_kept([this] {
+    std::vector<std::unique_ptr<LineClient>> stalled;
     for (int i = 0; i < 16; ++i) {
       stalled.push_back(std::make_unique<LineClient>(daemon_->socket()));
       const int small = 4096;
@@ -259,18 +271,16 @@ TEST_F(AbusedDaemon, WatchersThatNeverReadAreDroppedAndCostTheOthersNothing) {
     }
     // Their queues fill (32 KiB) and stay full past stall_timeout_s (1 s).
     std::this_thread::sleep_for(std::chrono::seconds(3));
+    for (auto& c : stalled) EXPECT_TRUE(c->closed_by_peer(3000));
   });
-  expect_cadence_kept(abused);
   const json after = status();
-  EXPECT_EQ(after["clients"]["dropped_stalled"], 16);
-  for (auto& c : stalled) EXPECT_TRUE(c->closed_by_peer(3000));
-  stalled.clear();
+  EXPECT_EQ(after["clients"]["dropped_stalled"], 16 * rounds);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   EXPECT_EQ(settled_fds(daemon_->pid(), fds_before_), fds_before_);
 }
 
 TEST_F(AbusedDaemon, GarbageHugeLinesSplitRequestsAndVanishingClients) {
-  const GoodWatcher::Deviation abused = watcher_->deviation_during([&] {
+  expect_cadence_kept([this] {
     // Binary garbage, NUL bytes included: an ERROR per line, still connected.
     {
       LineClient c(daemon_->socket());
@@ -321,7 +331,6 @@ TEST_F(AbusedDaemon, GarbageHugeLinesSplitRequestsAndVanishingClients) {
       EXPECT_TRUE(c.closed_by_peer(2000));
     }
   });
-  expect_cadence_kept(abused);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const json after = status();
   EXPECT_GE(after["clients"]["bad_requests"].get<int>(), 2);
