@@ -23,7 +23,8 @@ target_sources(omega_service PRIVATE
   omegad/recorder.cpp
   omegad/rig.cpp
   omegad/sampler.cpp
-  omegad/server.cpp)
+  omegad/server.cpp
+  omegad/status_report.cpp)
 target_link_libraries(omega_service
   PUBLIC omega_core omega_drivers omega_protocol omega_published omega_recording tomlplusplus::tomlplusplus spdlog::spdlog
          nlohmann_json::nlohmann_json PkgConfig::SYSTEMD Threads::Threads

@@ -22,6 +22,7 @@
 #include "omegad/rig.hpp"
 #include "omegad/sampler.hpp"
 #include "omegad/server.hpp"
+#include "omegad/status_report.hpp"
 #include "posix/unique_fd.hpp"
 #include "protocol/pipeline_json.hpp"
 
@@ -41,18 +42,6 @@ std::string utc_now() {
   fmt::memory_buffer out;
   append_utc_time(out, static_cast<std::int64_t>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec);
   return std::string(out.data(), out.size());
-}
-
-std::string plural(std::uint64_t n, std::string_view one, std::string_view many) {
-  return fmt::format("{} {}", n, n == 1 ? one : many);
-}
-
-ordered_json duration_json(const DurationStats& d) {
-  return {{"count", d.count},
-          {"min", d.min_ns},
-          {"median", d.median_ns},
-          {"p99", d.p99_ns},
-          {"max", d.max_ns}};
 }
 
 class Daemon {
@@ -120,8 +109,7 @@ class Daemon {
   std::uint64_t last_report_messages_ = 0;
   double pair_rate_hz_ = 0.0;
   double message_rate_hz_ = 0.0;
-  AcquisitionCounters last_counters_{};
-  std::uint64_t last_inconsistencies_ = 0;
+  FaultCounts last_faults_{};  ///< as of the last report, which the next one is the difference to
   std::string faults_summary_ = "no faults";
   /// STATUS "pipeline": the settings the sampler was built with, which no
   /// reload changes (the calibration is reported apart).
@@ -397,51 +385,18 @@ void Daemon::report(MonoNs now) {
   const AcquisitionCounters c = rig_->acquisition().counters();
   const std::uint64_t messages = server_->stats().messages_sent;
   if (dt > 0.0) {
-    pair_rate_hz_ = static_cast<double>(c.pairs - last_counters_.pairs) / dt;
+    pair_rate_hz_ = static_cast<double>(c.pairs - last_faults_.acquisition.pairs) / dt;
     message_rate_hz_ = static_cast<double>(messages - last_report_messages_) / dt;
   }
-  const std::uint64_t failed = c.read_failures[0] + c.read_failures[1] -
-                               last_counters_.read_failures[0] - last_counters_.read_failures[1];
-  const std::uint64_t overruns = c.overruns - last_counters_.overruns;
-  const std::uint64_t misaligned = c.misaligned_pairs - last_counters_.misaligned_pairs;
-  const std::uint64_t missed = c.missed_ticks - last_counters_.missed_ticks;
-  const std::uint64_t recoveries = c.recoveries - last_counters_.recoveries;
-  const std::uint64_t not_ready =
-      c.not_ready[0] + c.not_ready[1] - last_counters_.not_ready[0] - last_counters_.not_ready[1];
-  const std::uint64_t stale =
-      c.stale[0] + c.stale[1] - last_counters_.stale[0] - last_counters_.stale[1];
-  std::vector<std::string> faults;
-  // Which kinds of fault: a kind not seen in the last report is logged at
-  // once, a repeat of the same kinds only every log.repeat_interval_s.
-  std::string kinds;
-  auto note = [&faults, &kinds](std::uint64_t n, const char* one, const char* many) {
-    if (n == 0) return;
-    faults.push_back(plural(n, one, many));
-    kinds += one;
-  };
-  note(failed, "failed read", "failed reads");
-  note(not_ready, "read of a sensor being reset", "reads of a sensor being reset");
-  note(stale, "stale read", "stale reads");
-  note(overruns, "overrun", "overruns");
-  note(misaligned, "misaligned pair", "misaligned pairs");
-  // Which cause: a host that read too late, or a strobe a chip never saw.
-  const std::uint64_t late = c.late_pairs - last_counters_.late_pairs;
-  if (misaligned > 0 && late > 0) {
-    faults.back() += fmt::format(" ({} read after the tag window: the host woke late)",
-                                 plural(late, "pair", "pairs"));
-  }
-  note(missed, "missed tick", "missed ticks");
-  note(recoveries, "sensor recovery", "sensor recoveries");
-  const std::uint64_t inconsistencies = sampler_->inconsistencies();
-  note(inconsistencies - last_inconsistencies_, "estimate inconsistent with the data (reacquiring)",
-       "estimates inconsistent with the data (reacquiring)");
-  last_inconsistencies_ = inconsistencies;
+  const FaultCounts counts{c, sampler_->inconsistencies()};
+  const FaultSummary summary = summarize_faults(counts, last_faults_);
+  const std::vector<std::string>& faults = summary.faults;
   faults_summary_ = faults.empty()
                         ? "no faults"
                         : fmt::format("faults in {:.0f} s: {}", dt, fmt::join(faults, ", "));
   if (!faults.empty()) {
     std::uint64_t suppressed = 0;
-    if (repeats_.allow(kinds, now, suppressed)) {
+    if (repeats_.allow(summary.kinds, now, suppressed)) {
       SamplerSnapshot snap;
       std::string detail;
       if (sampler_->snapshot(snap)) {
@@ -455,7 +410,7 @@ void Daemon::report(MonoNs now) {
                  suppressed > 0 ? fmt::format(" ({} similar reports suppressed)", suppressed) : "");
     }
   }
-  last_counters_ = c;
+  last_faults_ = counts;
   last_report_messages_ = messages;
   last_report_ns_ = now;
   if (ready_) notifier_.status(status_line());
@@ -467,128 +422,42 @@ std::string Daemon::status_line() const {
 }
 
 ordered_json Daemon::status_json() const {
-  const AcquisitionCounters c = rig_->acquisition().counters();
-  ordered_json s;
-  s["release"] = options_.release;
-  s["proto"] = kProtocolVersion;
-  s["uptime_s"] = static_cast<double>(clock_.now() - start_ns_) / 1e9;
-  s["ready"] = ready_;
-  s["source"] = to_string(config_.sensors.source);
-  // For omegactl calibrate: whom to send SIGHUP, and what a new calibration
-  // record must be taken with to be accepted (calibration_file.cpp).
-  s["pid"] = static_cast<long long>(getpid());
-  const Vec3& baseline = config_.estimator.baseline_m;
-  s["configuration"] = {{"accel_range", to_string(config_.sensors.accel_range)},
-                        {"gyro_range", to_string(config_.sensors.gyro_range)},
-                        {"baseline_m", {baseline.x(), baseline.y(), baseline.z()}}};
-  // Every setting a client needs to run this pipeline on the same pairs
-  // (omegactl record); the calibration is the file "calibration" names.
-  s["pipeline"] = pipeline_status_;
-  s["sampling"] = {{"rate_hz", config_.sampling.rate_hz},
-                   {"measured_rate_hz", pair_rate_hz_},
-                   {"chip_rate_hz", config_.sensors.sample_rate_hz},
-                   {"bus_khz", config_.sensors.bus_khz},
-                   {"max_pair_rate_hz", plan_.timing.max_pair_rate_hz},
-                   {"read_delay_us", static_cast<double>(plan_.timing.read_delay_ns) / 1e3},
-                   {"strobe_width_us", static_cast<double>(plan_.timing.strobe_width_ns) / 1e3},
-                   {"filter_delay_s", sampler_->filter_delay_s()},
-                   {"pairs_estimated", sampler_->progress()},
-                   {"valid_pairs", sampler_->valid_pairs()}};
-  s["output"] = {{"max_rate_hz", config_.output.max_rate_hz}, {"messages_per_s", message_rate_hz_}};
-  s["trigger"] = {{"mode", to_string(config_.trigger.mode)},
-                  {"hardware_synchronous", rig_->trigger().hardware_synchronous()}};
-  s["acquisition"] = {{"ticks", c.ticks},
-                      {"pairs", c.pairs},
-                      {"misaligned_pairs", c.misaligned_pairs},
-                      {"late_pairs", c.late_pairs},
-                      {"missed_ticks", c.missed_ticks},
-                      {"overruns", c.overruns},
-                      {"sensor_faults", c.sensor_faults},
-                      {"recoveries", c.recoveries},
-                      {"timeouts", c.timeouts},
-                      {"trigger_errors", c.trigger_errors},
-                      {"irregular_ticks", c.irregular_ticks}};
-  s["tick_interval_error_ns"] = duration_json(c.tick_interval_error);
-  s["skew_ns"] = duration_json(c.skew);
-  SamplerSnapshot snap;
-  const bool have_snapshot = sampler_->snapshot(snap);
-  ordered_json sensors = ordered_json::array();
-  for (std::size_t i = 0; i < 2; ++i) {
-    ordered_json sensor;
-    sensor["address"] = fmt::format("0x{:02x}", config_.sensors.addresses[i]);
-    sensor["read_failures"] = c.read_failures[i];
-    sensor["not_ready"] = c.not_ready[i];
-    sensor["stale_reads"] = c.stale[i];
-    if (have_snapshot) {
-      const SensorSnapshot& n = snap.sensors[i];
-      sensor["healthy"] = n.healthy != 0;
-      sensor["state"] = to_string(static_cast<Mpu9150State>(n.state));
-      sensor["reads"] = n.counters.reads;
-      sensor["bad_transfers"] = n.counters.bad_transfers;
-      sensor["register_checks"] = n.counters.register_checks;
-      sensor["bad_registers"] = n.counters.bad_registers;
-      sensor["resets"] = n.counters.resets;
-      sensor["recoveries"] = n.counters.recoveries;
-      sensor["data_ready_misses"] = n.counters.data_ready_misses;
-      if (n.last_error[0] != '\0') sensor["last_error"] = std::string(n.last_error.data());
-    }
-    sensors.push_back(sensor);
-  }
-  s["sensors"] = sensors;
+  SamplerSnapshot sensors;
+  const bool have_sensors = sampler_->snapshot(sensors);
   PublishedSample latest;
-  ordered_json estimator = {{"kind", to_string(config_.estimator.kind)}};
-  if (publisher_->latest(latest)) {
-    estimator["converged"] = (latest.flags & kFlagConverged) != 0;
-    estimator["sign_unknown"] = (latest.flags & kFlagSignUnknown) != 0;
+  const bool have_latest = publisher_->latest(latest);
+  const ordered_json last_reload = last_reload_json();
+  const RecorderStatus record = recorder_ ? recorder_->status() : RecorderStatus{};
+  std::vector<FaultProgress> faults;
+  const FaultInjectingTrigger* schedule = rig_->fault_schedule();
+  for (std::size_t i = 0; schedule != nullptr && i < schedule->fault_count(); ++i) {
+    faults.push_back(schedule->progress(i));
   }
-  estimator["inconsistencies"] = sampler_->inconsistencies();
-  const CalibrationResiduals& residuals = config_.estimator.residuals;
-  estimator["residuals"] = {{"bias_mg", residuals.bias_mg},
-                            {"scale_percent", residuals.scale_percent},
-                            {"misalignment_deg", residuals.misalignment_deg}};
-  s["estimator"] = estimator;
-  ordered_json calibration = {{"file", calibration_.file}, {"applied", calibration_.applied}};
-  if (calibration_.applied) {
-    calibration["method"] = calibration_.method;
-    calibration["created_utc"] = calibration_.created_utc;
-    if (!calibration_.identity.empty()) calibration["identity"] = calibration_.identity;
-    calibration["digest"] = calibration_.digest;
-    calibration["loaded_utc"] = calibration_.loaded_utc;
-  }
-  if (last_reload_.attempted) {
-    calibration["last_reload"] = last_reload_json();
-  }
-  s["calibration"] = calibration;
-  if (recorder_) {
-    const RecorderStatus r = recorder_->status();
-    s["record"] = {{"active", r.active},
-                   {"file", r.file},
-                   {"files", r.files},
-                   {"rows", r.rows},
-                   {"lost", r.lost}};
-    if (!r.error.empty()) s["record"]["error"] = r.error;
-  }
-  s["realtime"] = {{"sched_fifo", realtime_.sched_fifo},
-                   {"pinned", realtime_.pinned},
-                   {"memory_locked", realtime_.memory_locked}};
-  if (!realtime_.problems.empty()) s["realtime"]["problems"] = realtime_.problems;
-  if (rig_->simulated()) {
-    s["simulation"] = simulation_status(config_.simulation);
-    if (const FaultInjectingTrigger* faults = rig_->fault_schedule()) {
-      ordered_json list = ordered_json::array();
-      for (std::size_t i = 0; i < faults->fault_count(); ++i) {
-        const FaultProgress p = faults->progress(i);
-        ordered_json f = {
-            {"kind", to_string(p.spec.kind)}, {"sensor", p.spec.sensor},     {"at_s", p.spec.at_s},
-            {"for_s", p.spec.for_s},          {"phase", to_string(p.phase)}, {"ticks", p.ticks}};
-        if (p.applied_ns != 0) f["applied_mono_ns"] = p.applied_ns;
-        if (p.cleared_ns != 0) f["cleared_mono_ns"] = p.cleared_ns;
-        list.push_back(f);
-      }
-      s["simulation"]["faults"] = list;
-    }
-  }
-  return s;
+  return status_report(StatusFacts{
+      .config = config_,
+      .plan = plan_,
+      .release = options_.release,
+      .pid = static_cast<long long>(getpid()),
+      .uptime_s = static_cast<double>(clock_.now() - start_ns_) / 1e9,
+      .ready = ready_,
+      .pipeline = pipeline_status_,
+      .pair_rate_hz = pair_rate_hz_,
+      .message_rate_hz = message_rate_hz_,
+      .filter_delay_s = sampler_->filter_delay_s(),
+      .pairs_estimated = sampler_->progress(),
+      .valid_pairs = sampler_->valid_pairs(),
+      .hardware_synchronous = rig_->trigger().hardware_synchronous(),
+      .counters = rig_->acquisition().counters(),
+      .sensors = have_sensors ? &sensors : nullptr,
+      .latest = have_latest ? &latest : nullptr,
+      .inconsistencies = sampler_->inconsistencies(),
+      .calibration = calibration_,
+      .last_reload = last_reload_.attempted ? &last_reload : nullptr,
+      .record = recorder_ ? &record : nullptr,
+      .realtime = realtime_,
+      .simulated = rig_->simulated(),
+      .faults = schedule != nullptr ? &faults : nullptr,
+  });
 }
 
 }  // namespace
