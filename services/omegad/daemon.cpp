@@ -58,7 +58,8 @@ class Daemon {
   int run();
 
  private:
-  bool start_up();
+  /// 0 once everything is up; otherwise the exit status, the failure logged.
+  int start_up();
   bool load_initial_calibration(CalibrationSet& set);
   void post_wanted_calibration();
   /// `cause` names who asked ("SIGHUP", or the client) in the log.
@@ -139,7 +140,7 @@ int Daemon::run() {
     log_->info("listening on {} (mode {:04o}){}", socket_->path(), config_.server.socket_mode,
                socket_->removed_stale() ? ", after removing a stale socket" : "");
   }
-  if (!start_up()) return kExitFailure;
+  if (const int failed = start_up(); failed != 0) return failed;
 
   server_->run();
 
@@ -162,16 +163,18 @@ int Daemon::run() {
   return 0;
 }
 
-bool Daemon::start_up() {
+int Daemon::start_up() {
   CalibrationSet calibration;
-  if (!load_initial_calibration(calibration)) return false;
+  // A calibration file that cannot be used stays so until someone changes
+  // it: restarting would only repeat the refusal (the unit does not).
+  if (!load_initial_calibration(calibration)) return kExitConfig;
   try {
     rig_ = std::make_unique<SensorRig>(config_, plan_, clock_);
     log_->info("{}", rig_->describe());
     rig_->bring_up();
   } catch (const RigError& error) {
     log_->critical("{}", error.what());
-    return false;
+    return kExitFailure;
   }
   log_->info(
       "sensors configured: pairs at {} Hz, chips at {} Hz, read {:.0f} us after each "
@@ -186,7 +189,7 @@ bool Daemon::start_up() {
     sampler_ = std::make_unique<Sampler>(config_, *rig_, pipeline, *publisher_);
   } catch (const std::invalid_argument& error) {
     log_->critical("pipeline: {}", error.what());
-    return false;
+    return kExitConfig;
   }
 
   if (!config_.record.file.empty()) {
@@ -198,7 +201,7 @@ bool Daemon::start_up() {
           "[record] file: {} (the service's writable places are /var/lib/omegad and "
           "/run/omegad)",
           error.what());
-      return false;
+      return kExitFailure;
     }
     recorder_->start();
   }
@@ -208,7 +211,7 @@ bool Daemon::start_up() {
   wake_fd_.reset(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
   if (!wake_fd_) {
     log_->critical("eventfd: {}", std::strerror(errno));
-    return false;
+    return kExitFailure;
   }
   sampler_->set_wake_fd(wake_fd_.get());
 
@@ -248,7 +251,7 @@ bool Daemon::start_up() {
   signal_fd_.reset(signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC));
   if (!signal_fd_) {
     log_->critical("signalfd: {}", std::strerror(errno));
-    return false;
+    return kExitFailure;
   }
   server_->add_fd(signal_fd_.get(), [this] { on_signal(); });
   server_->add_fd(wake_fd_.get(), [this] {
@@ -265,7 +268,7 @@ bool Daemon::start_up() {
                  [this](MonoNs now) { report(now); });
   last_report_ns_ = clock_.now();
   progress_changed_ns_ = last_report_ns_;
-  return true;
+  return 0;
 }
 
 bool Daemon::load_initial_calibration(CalibrationSet& set) {

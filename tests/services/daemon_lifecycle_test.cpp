@@ -329,7 +329,7 @@ TEST(Reload, CalibrationForAnotherRigIsRefusedAtStartup) {
   DaemonProcess daemon(dir, SimConfig().set("calibration", "file", file).text());
   const ExitStatus status = daemon.wait_exit(20000);
   EXPECT_TRUE(status.exited);
-  EXPECT_EQ(status.code, 1);
+  EXPECT_EQ(status.code, 78) << "EX_CONFIG: restarting would refuse it again";
   EXPECT_THAT(daemon.log(), HasSubstr(file + ": taken with another configuration"));
   EXPECT_THAT(daemon.log(), HasSubstr("0.833"));
 }
