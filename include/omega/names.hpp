@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -37,6 +38,19 @@ template <typename E>
     if (entry.name == name) return entry.value;
   }
   return std::nullopt;
+}
+
+/// The table's names for a reader, e.g. `one of "2g", "4g", "8g" or "16g"`.
+template <typename E>
+[[nodiscard]] std::string one_of(std::span<const NamedValue<E>> table) {
+  std::string text = "one of ";
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    if (i > 0) text += i + 1 == table.size() ? " or " : ", ";
+    text += '"';
+    text += table[i].name;
+    text += '"';
+  }
+  return text;
 }
 
 /// Levenshtein distance: insertions, deletions and substitutions.

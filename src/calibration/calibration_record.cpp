@@ -350,9 +350,6 @@ class Reader {
 constexpr std::string_view kVersionAllowed =
     "an integer from 1 to the newest format this omegad reads, 1";
 constexpr std::string_view kDateAllowed = "a UTC date-time such as 2024-05-01T12:00:00Z";
-constexpr std::string_view kAccelRangeAllowed = R"(one of "2g", "4g", "8g" or "16g")";
-constexpr std::string_view kGyroRangeAllowed =
-    R"(one of "250", "500", "1000" or "2000" (degrees per second))";
 constexpr std::string_view kRateAllowed = "a finite number > 0 (Hz)";
 constexpr std::string_view kBaselineAllowed = "an array of 3 finite numbers (metres)";
 constexpr std::string_view kAddressAllowed =
@@ -404,20 +401,20 @@ CalibrationConfig read_configuration(const Reader& rd, const toml::table& root) 
     cfg.identity = rd.string(*n, "configuration.identity", "a string");
   }
   if (const toml::node* n = t.get("accel_range")) {
-    const std::string text = rd.string(*n, "configuration.accel_range", kAccelRangeAllowed);
+    const std::string allowed = one_of<AccelRange>(kAccelRangeNames);
+    const std::string text = rd.string(*n, "configuration.accel_range", allowed);
     cfg.accel_range = parse_accel_range(text);
     if (!cfg.accel_range) {
-      rd.fail(*n, "configuration.accel_range", "no such range", kAccelRangeAllowed);
+      rd.fail(*n, "configuration.accel_range", "no such range", allowed);
     }
   }
   if (const toml::node* n = t.get("gyro_range")) {
     // An integer 250 is accepted as well as the string "250".
-    const std::string text = n->is_integer()
-                                 ? std::to_string(n->as_integer()->get())
-                                 : rd.string(*n, "configuration.gyro_range", kGyroRangeAllowed);
+    const std::string allowed = one_of<GyroRange>(kGyroRangeNames) + " (degrees per second)";
+    const std::string text = n->is_integer() ? std::to_string(n->as_integer()->get())
+                                             : rd.string(*n, "configuration.gyro_range", allowed);
     cfg.gyro_range = parse_gyro_range(text);
-    if (!cfg.gyro_range)
-      rd.fail(*n, "configuration.gyro_range", "no such range", kGyroRangeAllowed);
+    if (!cfg.gyro_range) rd.fail(*n, "configuration.gyro_range", "no such range", allowed);
   }
   if (const toml::node* n = t.get("sample_rate_hz")) {
     cfg.sample_rate_hz = rd.number(*n, "configuration.sample_rate_hz", kRateAllowed);
