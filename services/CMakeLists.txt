@@ -24,7 +24,8 @@ target_sources(omega_service PRIVATE
   omegad/rig.cpp
   omegad/sampler.cpp
   omegad/server.cpp
-  omegad/status_report.cpp)
+  omegad/status_report.cpp
+  omegad/toml_reader.cpp)
 target_link_libraries(omega_service
   PUBLIC omega_core omega_drivers omega_protocol omega_published omega_recording tomlplusplus::tomlplusplus spdlog::spdlog
          nlohmann_json::nlohmann_json PkgConfig::SYSTEMD Threads::Threads
