@@ -21,8 +21,8 @@ target_sources(omega_service PRIVATE
   omegad/protocol.cpp
   omegad/realtime.cpp
   omegad/recorder.cpp
-  omegad/rig.cpp
   omegad/sampler.cpp
+  omegad/sensor_rig.cpp
   omegad/server.cpp
   omegad/status_report.cpp
   omegad/toml_reader.cpp)

@@ -12,7 +12,7 @@
 #include "omegad/daemon.hpp"
 #include "omegad/logging.hpp"
 #include "omegad/protocol.hpp"
-#include "omegad/rig.hpp"
+#include "omegad/sensor_rig.hpp"
 
 #ifndef OMEGA_RELEASE
 #define OMEGA_RELEASE "unknown"

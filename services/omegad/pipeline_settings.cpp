@@ -1,6 +1,6 @@
 #include "omegad/pipeline_settings.hpp"
 
-#include "omegad/rig.hpp"
+#include "omegad/sensor_rig.hpp"
 
 namespace omega::service {
 

@@ -9,7 +9,7 @@
 
 #include "omegad/pipeline_settings.hpp"
 #include "omegad/protocol.hpp"
-#include "omegad/rig.hpp"
+#include "omegad/sensor_rig.hpp"
 #include "recording/recorded_pair.hpp"
 
 namespace omega::service {

@@ -18,7 +18,7 @@
 #include "omegad/config.hpp"
 #include "omegad/publisher.hpp"
 #include "omegad/realtime.hpp"
-#include "omegad/rig.hpp"
+#include "omegad/sensor_rig.hpp"
 #include "omegad/seqlock.hpp"
 
 namespace omega::service {

@@ -17,9 +17,9 @@
 #include "omegad/fault_schedule.hpp"
 #include "omegad/realtime.hpp"
 #include "omegad/recorder.hpp"
-#include "omegad/rig.hpp"
 #include "omegad/sample.hpp"
 #include "omegad/sampler.hpp"
+#include "omegad/sensor_rig.hpp"
 
 namespace omega::service {
 

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "omegad/config.hpp"
-#include "omegad/rig.hpp"
+#include "omegad/sensor_rig.hpp"
 
 namespace omega::service {
 namespace {

@@ -1,4 +1,4 @@
-#include "omegad/rig.hpp"
+#include "omegad/sensor_rig.hpp"
 
 #include <fmt/format.h>
 
