@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <cstring>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "clock/clock.hpp"
 #include "omega/pipeline.hpp"
@@ -24,6 +25,7 @@
 #include "omegad/server.hpp"
 #include "omegad/status_report.hpp"
 #include "posix/unique_fd.hpp"
+#include "protocol/messages.hpp"
 #include "protocol/pipeline_json.hpp"
 
 namespace omega::service {
@@ -92,12 +94,8 @@ class Daemon {
   RealtimeOutcome realtime_;
 
   CalibrationIdentity calibration_;
-  struct Reload {
-    bool attempted = false;
-    bool ok = false;
-    std::string message;
-    std::string time;
-  } last_reload_;
+  /// The last reload, once one was attempted.
+  std::optional<protocol::Reload> last_reload_;
   std::unique_ptr<CalibrationUpdate> wanted_;  ///< loaded, waiting for the mailbox
   CalibrationIdentity wanted_identity_;
   std::uint64_t generation_ = 0;
@@ -295,12 +293,12 @@ bool Daemon::load_initial_calibration(CalibrationSet& set) {
 
 void Daemon::reload_calibration(std::string_view cause) {
   notifier_.reloading();
-  last_reload_.attempted = true;
-  last_reload_.time = utc_now();
+  protocol::Reload& result = last_reload_.emplace();
+  result.time = utc_now();
   if (config_.calibration.file.empty()) {
-    last_reload_.ok = false;
-    last_reload_.message = "no calibration.file configured; nothing to reload";
-    log_->warn("{}: {}", cause, last_reload_.message);
+    result.ok = false;
+    result.message = "no calibration.file configured; nothing to reload";
+    log_->warn("{}: {}", cause, result.message);
   } else {
     CalibrationLoad load = load_calibration_file(config_.calibration.file, config_);
     if (load.set) {
@@ -308,23 +306,23 @@ void Daemon::reload_calibration(std::string_view cause) {
           std::make_unique<CalibrationUpdate>(CalibrationUpdate{*load.set, true, ++generation_});
       wanted_identity_ = load.identity;
       if (recorder_) recorder_->calibration_posted(generation_, load.identity, *load.set);
-      last_reload_.ok = true;
-      last_reload_.message =
+      result.ok = true;
+      result.message =
           fmt::format("loaded {} ({}, created {}, digest {})", load.identity.file,
                       load.identity.method, load.identity.created_utc, load.identity.digest);
-      log_->info("{}: calibration {}", cause, last_reload_.message);
+      log_->info("{}: calibration {}", cause, result.message);
       post_wanted_calibration();
     } else {
-      last_reload_.ok = false;
-      last_reload_.message = load.error + "; keeping the previous calibration";
-      log_->error("{}: {}", cause, last_reload_.message);
+      result.ok = false;
+      result.message = load.error + "; keeping the previous calibration";
+      log_->error("{}: {}", cause, result.message);
     }
   }
   notifier_.ready(status_line());
 }
 
 nlohmann::ordered_json Daemon::last_reload_json() const {
-  return {{"ok", last_reload_.ok}, {"message", last_reload_.message}, {"time", last_reload_.time}};
+  return protocol::to_json(last_reload_.value_or(protocol::Reload{}));
 }
 
 void Daemon::post_wanted_calibration() {
@@ -429,14 +427,13 @@ ordered_json Daemon::status_json() const {
   const bool have_sensors = sampler_->snapshot(sensors);
   PublishedSample latest;
   const bool have_latest = publisher_->latest(latest);
-  const ordered_json last_reload = last_reload_json();
   const RecorderStatus record = recorder_ ? recorder_->status() : RecorderStatus{};
   std::vector<FaultProgress> faults;
   const FaultInjectingTrigger* schedule = rig_->fault_schedule();
   for (std::size_t i = 0; schedule != nullptr && i < schedule->fault_count(); ++i) {
     faults.push_back(schedule->progress(i));
   }
-  return status_report(StatusFacts{
+  return protocol::to_json(status_report(StatusFacts{
       .config = config_,
       .plan = plan_,
       .release = options_.release,
@@ -455,12 +452,12 @@ ordered_json Daemon::status_json() const {
       .latest = have_latest ? &latest : nullptr,
       .inconsistencies = sampler_->inconsistencies(),
       .calibration = calibration_,
-      .last_reload = last_reload_.attempted ? &last_reload : nullptr,
+      .last_reload = last_reload_ ? &*last_reload_ : nullptr,
       .record = recorder_ ? &record : nullptr,
       .realtime = realtime_,
       .simulated = rig_->simulated(),
       .faults = schedule != nullptr ? &faults : nullptr,
-  });
+  }));
 }
 
 }  // namespace

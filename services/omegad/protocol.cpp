@@ -209,24 +209,16 @@ void close_message(fmt::memory_buffer& out, std::uint64_t dropped) {
   out.push_back('\n');
 }
 
-nlohmann::ordered_json simulation_status(const SimulationConfig& sim) {
-  return {{"profile", sim.profile},
-          {"release_deg", sim.release_deg},
-          {"rerelease_period_s", sim.rerelease_period_s},
-          {"motion_clock", sim.motion_clock},
-          {"sensor1_radius_m", sim.sensor1_radius_m},
-          {"sensor_errors", to_string(sim.sensor_errors)},
-          {"seed", sim.seed}};
-}
-
-std::string encode_version(std::string_view release) {
-  return fmt::format("{{\"class\":\"VERSION\",\"release\":\"{}\",\"proto\":{}}}\n", release,
-                     kProtocolVersion);
-}
-
-std::string encode_error(std::string_view message) {
-  json error = {{"class", "ERROR"}, {"message", std::string(message)}};
-  return error.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+protocol::Status::Simulation simulation_status(const SimulationConfig& sim) {
+  protocol::Status::Simulation s;
+  s.profile = sim.profile;
+  s.release_deg = sim.release_deg;
+  s.rerelease_period_s = sim.rerelease_period_s;
+  s.motion_clock = sim.motion_clock;
+  s.sensor1_radius_m = sim.sensor1_radius_m;
+  s.sensor_errors = to_string(sim.sensor_errors);
+  s.seed = sim.seed;
+  return s;
 }
 
 }  // namespace omega::service

@@ -17,13 +17,12 @@
 
 #include "omegad/config.hpp"
 #include "omegad/sample.hpp"
+#include "protocol/messages.hpp"
 
 namespace omega::service {
 
-/// Bumped when a change could break a client written against the previous
-/// version (a field renamed, removed or given another meaning). Added fields
-/// and classes do not bump it.
-inline constexpr int kProtocolVersion = 1;
+/// The protocol's version (services/protocol/messages.hpp says when it changes).
+inline constexpr int kProtocolVersion = protocol::kProtocolVersion;
 /// A request line longer than this (newline excluded) is refused unread.
 inline constexpr std::size_t kMaxRequestBytes = 4096;
 
@@ -56,9 +55,15 @@ void encode_omega_open(const PublishedSample& sample, std::int64_t realtime_offs
 /// Appends `,"dropped":N` when N > 0, then `}` and the newline.
 void close_message(fmt::memory_buffer& out, std::uint64_t dropped);
 
-std::string encode_version(std::string_view release);
-/// STATUS's "simulation" object (also kept in a simulated recording's header).
-nlohmann::ordered_json simulation_status(const SimulationConfig& sim);
-std::string encode_error(std::string_view message);
+/// The daemon's VERSION and ERROR lines, as the protocol library writes them.
+inline std::string encode_version(std::string_view release) {
+  return protocol::encode(protocol::Version{std::string(release), kProtocolVersion});
+}
+inline std::string encode_error(std::string_view message) {
+  return protocol::encode(protocol::Error{std::string(message)});
+}
+
+/// STATUS's "simulation" settings (also kept in a simulated recording's header).
+protocol::Status::Simulation simulation_status(const SimulationConfig& sim);
 
 }  // namespace omega::service

@@ -46,7 +46,8 @@ recording::RecordingHeader recording_header(const Config& config,
   recording::set_pipeline(h,
                           daemon_pipeline_config(config, set != nullptr ? *set : CalibrationSet{}));
   h.reference = reference;
-  if (h.simulated) h.extra["simulation"] = simulation_status(config.simulation).dump();
+  if (h.simulated)
+    h.extra["simulation"] = protocol::to_json(simulation_status(config.simulation)).dump();
   h.calibration_applied = set != nullptr;
   if (set != nullptr) {
     h.calibration_file = identity.file;

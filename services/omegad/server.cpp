@@ -366,13 +366,14 @@ void Server::handle_request(Client& client, const Request& request) {
           rate >= options_.sample_rate_hz ? 0 : static_cast<MonoNs>(std::llround(1e9 / rate));
       client.due_set = false;  // the next pair is sent at once
       reply(client,
-            fmt::format("{{\"class\":\"WATCH\",\"enable\":true,\"rate_hz\":{},\"raw\":{}}}\n",
-                        std::min(rate, options_.sample_rate_hz), request.raw));
+            protocol::encode(protocol::Watch{.enable = true,
+                                             .rate_hz = std::min(rate, options_.sample_rate_hz),
+                                             .raw = request.raw}));
       return;
     }
     case Request::Kind::kUnwatch:
       client.watching = false;
-      reply(client, "{\"class\":\"WATCH\",\"enable\":false}\n");
+      reply(client, protocol::encode(protocol::Watch{}));
       return;
     case Request::Kind::kReload: reload(client); return;
   }
@@ -567,17 +568,19 @@ std::string Server::status_message() {
   nlohmann::ordered_json message =
       classed("STATUS", status_ ? status_() : nlohmann::ordered_json::object());
   count_clients();
-  message["clients"] = {{"connected", stats_.connected},
-                        {"max", options_.max_clients},
-                        {"watching", stats_.watching},
-                        {"accepted", stats_.accepted},
-                        {"refused", stats_.refused},
-                        {"dropped_stalled", stats_.dropped_stalled},
-                        {"dropped_flooding", stats_.dropped_flooding},
-                        {"bad_requests", stats_.bad_requests},
-                        {"messages_sent", stats_.messages_sent},
-                        {"messages_dropped", stats_.messages_dropped},
-                        {"history_lost", stats_.history_lost}};
+  protocol::Status::Clients clients;
+  clients.connected = stats_.connected;
+  clients.max = options_.max_clients;
+  clients.watching = stats_.watching;
+  clients.accepted = stats_.accepted;
+  clients.refused = stats_.refused;
+  clients.dropped_stalled = stats_.dropped_stalled;
+  clients.dropped_flooding = stats_.dropped_flooding;
+  clients.bad_requests = stats_.bad_requests;
+  clients.messages_sent = stats_.messages_sent;
+  clients.messages_dropped = stats_.messages_dropped;
+  clients.history_lost = stats_.history_lost;
+  message["clients"] = protocol::to_json(clients);
   return message.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 

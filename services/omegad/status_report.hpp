@@ -20,6 +20,7 @@
 #include "omegad/sample.hpp"
 #include "omegad/sampler.hpp"
 #include "omegad/sensor_rig.hpp"
+#include "protocol/messages.hpp"
 
 namespace omega::service {
 
@@ -46,7 +47,7 @@ struct StatusFacts {
   const PublishedSample* latest = nullptr;
   std::uint64_t inconsistencies = 0;
   const CalibrationIdentity& calibration;
-  const nlohmann::ordered_json* last_reload = nullptr;
+  const protocol::Reload* last_reload = nullptr;
   const RecorderStatus* record = nullptr;
   const RealtimeOutcome& realtime;
   bool simulated = false;
@@ -54,8 +55,8 @@ struct StatusFacts {
   const std::vector<FaultProgress>* faults = nullptr;
 };
 
-/// The STATUS message's fields, "class" excepted (the server adds it).
-[[nodiscard]] nlohmann::ordered_json status_report(const StatusFacts& facts);
+/// The STATUS message, "clients" excepted (the server adds what it alone knows).
+[[nodiscard]] protocol::Status status_report(const StatusFacts& facts);
 
 /// The counters a fault line is the difference of.
 struct FaultCounts {

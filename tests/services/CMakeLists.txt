@@ -6,7 +6,7 @@
 # sensors in a temporary directory.
 omega_add_gtest(omegad_unit_test
   SOURCES config_test.cpp protocol_test.cpp published_test.cpp recorder_test.cpp sampler_test.cpp
-          seqlock_test.cpp server_test.cpp status_report_test.cpp
+          messages_test.cpp seqlock_test.cpp server_test.cpp status_report_test.cpp
   LIBS omega_service omega_test_allocation_counter)
 
 # Tests that run the real binaries: they know where the build put them.

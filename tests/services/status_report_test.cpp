@@ -124,7 +124,7 @@ class StatusReport : public ::testing::Test {
   SamplerSnapshot sensors_;
   PublishedSample latest_;
   CalibrationIdentity calibration_;
-  ordered_json last_reload_ = {{"ok", true}, {"message", "loaded"}, {"time", "now"}};
+  protocol::Reload last_reload_{true, "loaded", "now"};
   RealtimeOutcome realtime_{true, true, true, ""};
   std::vector<FaultProgress> faults_;
 };
@@ -137,14 +137,16 @@ TEST_F(StatusReport, HasTheFieldsDocsProtocolMdShows) {
   doc.erase("clients");
   // "pipeline" is protocol::pipeline_json's, checked by its own round trip.
   doc.erase("pipeline");
-  json report = status_report(facts());
+  json report = protocol::to_json(status_report(facts()));
+  EXPECT_EQ(report.value("class", ""), "STATUS");
+  report.erase("class");
   ASSERT_TRUE(report.contains("pipeline"));
   report.erase("pipeline");
   expect_same_fields(doc, report, "STATUS");
 }
 
 TEST_F(StatusReport, SaysWhatItKnowsAndLeavesOutWhatIsNotThere) {
-  const ordered_json full = status_report(facts());
+  const ordered_json full = protocol::to_json(status_report(facts()));
   EXPECT_EQ(full["sensors"][0]["reads"], 2480);
   EXPECT_EQ(full["sensors"][0]["healthy"], true);
   EXPECT_EQ(full["sensors"][1]["last_error"], "NACK at 0x69");
@@ -189,14 +191,15 @@ TEST_F(StatusReport, SaysWhatItKnowsAndLeavesOutWhatIsNotThere) {
                           .realtime = bare.realtime,
                           .simulated = false,
                           .faults = nullptr};
-  for (const ordered_json& s : {status_report(bare), status_report(first)}) {
+  for (const ordered_json& s :
+       {protocol::to_json(status_report(bare)), protocol::to_json(status_report(first))}) {
     EXPECT_FALSE(s["sensors"][0].contains("state")) << "no snapshot yet";
     EXPECT_TRUE(s["sensors"][0].contains("read_failures"));
     EXPECT_FALSE(s["estimator"].contains("converged")) << "no estimate yet";
     EXPECT_FALSE(s["calibration"].contains("last_reload"));
     EXPECT_FALSE(s.contains("simulation"));
   }
-  const ordered_json uncalibrated = status_report(first);
+  const ordered_json uncalibrated = protocol::to_json(status_report(first));
   EXPECT_EQ(uncalibrated["calibration"]["applied"], false);
   EXPECT_FALSE(uncalibrated["calibration"].contains("digest"));
 
@@ -205,7 +208,7 @@ TEST_F(StatusReport, SaysWhatItKnowsAndLeavesOutWhatIsNotThere) {
   record.error = "disk full";
   StatusFacts recording = facts();
   recording.record = &record;
-  EXPECT_EQ(status_report(recording)["record"]["error"], "disk full");
+  EXPECT_EQ(protocol::to_json(status_report(recording))["record"]["error"], "disk full");
 }
 
 TEST(FaultSummary, CountsWhatChangedSinceTheLastReportInAFixedOrder) {
