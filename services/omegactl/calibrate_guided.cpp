@@ -17,8 +17,10 @@
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "omega/estimators.hpp"
@@ -29,38 +31,35 @@
 namespace omega::ctl {
 namespace {
 
-using nlohmann::json;
-
-json request_status(const std::string& socket) {
+protocol::Status request_status(const std::string& socket) {
   Connection connection(socket);
-  await_class(connection, "VERSION", 3000);
+  await<protocol::Version>(connection);
   connection.send_line(R"({"cmd":"status"})");
-  return await_class(connection, "STATUS", 3000).message;
-}
-
-Vec3 json_vec(const json& v) {
-  return Vec3(v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>());
+  return await<protocol::Status>(connection);
 }
 
 /// What the daemon runs with, for the record and its later check.
-CalibrationRecord record_for(const json& status, Procedure procedure, const std::string& identity) {
+CalibrationRecord record_for(const protocol::Status& status, Procedure procedure,
+                             const std::string& identity) {
   CalibrationRecord record;
   record.method = method_of(procedure);
   record.created_utc = now_seconds();
-  const json& sensors = status.at("sensors");
+  if (status.sensors.size() != 2) {
+    throw std::runtime_error(fmt::format(
+        "omegad's STATUS lists {} sensors, not 2; is omegactl older than omegad? omegactl version",
+        status.sensors.size()));
+  }
   for (std::size_t i = 0; i < 2; ++i) {
-    record.addresses[i] = static_cast<std::uint8_t>(
-        std::stoul(sensors.at(i).at("address").get<std::string>(), nullptr, 16));
+    record.addresses[i] =
+        static_cast<std::uint8_t>(std::stoul(status.sensors[i].address, nullptr, 16));
   }
   record.configuration.identity = identity;
-  if (status.contains("configuration")) {
-    const json& c = status["configuration"];
-    record.configuration.accel_range = parse_accel_range(c.value("accel_range", ""));
-    record.configuration.gyro_range = parse_gyro_range(c.value("gyro_range", ""));
-    if (c.contains("baseline_m")) record.configuration.baseline_m = json_vec(c["baseline_m"]);
+  record.configuration.accel_range = parse_accel_range(status.configuration.accel_range);
+  record.configuration.gyro_range = parse_gyro_range(status.configuration.gyro_range);
+  record.configuration.baseline_m = status.configuration.baseline_m;
+  if (status.sampling.chip_rate_hz > 0) {
+    record.configuration.sample_rate_hz = status.sampling.chip_rate_hz;
   }
-  const double chip_rate = status.value("sampling", json::object()).value("chip_rate_hz", 0.0);
-  if (chip_rate > 0.0) record.configuration.sample_rate_hz = chip_rate;
   return record;
 }
 
@@ -136,13 +135,13 @@ class PoseSampler {
  public:
   PoseSampler(const std::string& socket, int timeout_ms)
       : connection_(socket), timeout_ms_(timeout_ms) {
-    await_class(connection_, "VERSION", 3000);
+    await<protocol::Version>(connection_);
   }
 
   /// N fresh pairs, with a progress display.
   PoseSamples take(std::size_t n, bool tty) {
-    connection_.send_line(R"({"cmd":"watch","raw":true})");
-    await_class(connection_, "WATCH", 3000);
+    connection_.send_line(protocol::watch_request(std::nullopt, true));
+    await<protocol::Watch>(connection_);
     PoseSamples samples;
     std::size_t shown = 0;
     if (!tty) std::printf("  sampling %zu pairs ...\n", n);
@@ -153,19 +152,17 @@ class PoseSampler {
             "only {} of {} pairs arrived within {} ms; is omegad sampling? omegactl status",
             samples.accel[0].size(), n, timeout_ms_));
       }
-      const auto line = connection_.read_line(100);
-      if (!line) continue;
-      const json m = json::parse(*line, nullptr, false);
-      if (m.is_discarded() || m.value("class", "") != "OMEGA") continue;
-      const json flags = m.value("flags", json::array());
-      if (std::find(flags.begin(), flags.end(), "fault") != flags.end() || !m.contains("raw")) {
+      const std::optional<Reply> reply = read_message(connection_, 100);
+      if (!reply) continue;
+      const auto* m = std::get_if<protocol::Omega>(&reply->message);
+      if (m == nullptr) continue;
+      if (m->has_flag("fault") || !m->raw) {
         ++samples.faults;
         continue;
       }
-      const json& raw = m["raw"];
       for (std::size_t s = 0; s < 2; ++s) {
-        samples.accel[s].push_back(json_vec(raw.at("accel").at(s)));
-        samples.gyro[s].push_back(json_vec(raw.at("gyro").at(s)));
+        samples.accel[s].push_back(protocol::vec3(m->raw->accel[s]));
+        samples.gyro[s].push_back(protocol::vec3(m->raw->gyro[s]));
       }
       const std::size_t got = samples.accel[0].size();
       if (tty && (got * 40 / n != shown || got == n)) {
@@ -178,9 +175,7 @@ class PoseSampler {
     // Stop the stream and drain what was queued before the stop, so the next
     // pose starts on pairs taken after its Enter.
     connection_.send_line(R"({"cmd":"unwatch"})");
-    for (;;) {
-      const json reply = await_class(connection_, "WATCH", 3000).message;
-      if (!reply.value("enable", true)) break;
+    while (await<protocol::Watch>(connection_).enable) {
     }
     return samples;
   }
@@ -311,9 +306,9 @@ std::optional<CalibrationRecord> read_base_record(const std::string& path,
 }
 
 /// Asks omegad to reload (its reload request) and prints how it went.
-bool reload_daemon(const std::string& socket, const json& status, const std::string& written) {
-  const json& calibration = status.value("calibration", json::object());
-  const std::string configured = calibration.value("file", "");
+bool reload_daemon(const std::string& socket, const protocol::Status& status,
+                   const std::string& written) {
+  const std::string& configured = status.calibration.file;
   std::error_code ec;
   if (configured.empty() || !std::filesystem::equivalent(configured, written, ec)) {
     std::printf(
@@ -322,7 +317,7 @@ bool reload_daemon(const std::string& socket, const json& status, const std::str
         configured.c_str(), written.c_str(), written.c_str());
     return false;
   }
-  json result;
+  protocol::Reload result;
   try {
     result = request_reload(socket);
   } catch (const std::exception& error) {
@@ -332,11 +327,11 @@ bool reload_daemon(const std::string& socket, const json& status, const std::str
         error.what());
     return false;
   }
-  if (result.value("ok", false)) {
-    std::printf("omegad reloaded: %s\n", result.value("message", "").c_str());
+  if (result.ok) {
+    std::printf("omegad reloaded: %s\n", result.message.c_str());
     return true;
   }
-  std::printf("omegad refused the new file: %s\n", result.value("message", "").c_str());
+  std::printf("omegad refused the new file: %s\n", result.message.c_str());
   return false;
 }
 
@@ -349,11 +344,11 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   const bool tty = isatty(STDOUT_FILENO) != 0;
-  const json status = request_status(socket);
+  const protocol::Status status = request_status(socket);
   CalibrationRecord record = record_for(status, options.procedure, options.identity);
   std::string output = options.output;
   if (output.empty()) {
-    output = status.value("calibration", json::object()).value("file", "");
+    output = status.calibration.file;
     if (output.empty()) {
       throw InputError(
           "omegad has no calibration.file and no --output was given; pass --output FILE (and "

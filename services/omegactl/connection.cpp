@@ -102,28 +102,45 @@ std::optional<std::string> Connection::read_line(int timeout_ms) {
   }
 }
 
+std::optional<Reply> read_message(Connection& connection, int timeout_ms) {
+  auto line = connection.read_line(timeout_ms);
+  if (!line) return std::nullopt;
+  // Built in place: moving a decoded variant into the reply made GCC 12 see
+  // (wrongly) fields of the alternatives it was not holding as uninitialised.
+  std::optional<Reply> reply(std::in_place);
+  try {
+    reply->message = protocol::decode(*line);
+    reply->line = std::move(*line);
+    return reply;
+  } catch (const protocol::DecodeError& error) {
+    throw std::runtime_error(fmt::format(
+        "omegad on {} sent a line this omegactl cannot read ({}); are omegad and omegactl "
+        "the same release? omegactl version",
+        connection.path(), error.what()));
+  }
+}
+
 Reply await_class(Connection& connection, std::string_view cls, int timeout_ms,
                   const volatile std::sig_atomic_t* stop) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   while (std::chrono::steady_clock::now() < deadline && (stop == nullptr || *stop == 0)) {
-    auto line = connection.read_line(100);
-    if (!line) continue;
-    nlohmann::json message = nlohmann::json::parse(*line, nullptr, false);
-    if (message.is_discarded() || !message.is_object()) continue;
-    const std::string got = message.value("class", "");
-    if (got == "ERROR") throw std::runtime_error("omegad: " + message.value("message", *line));
-    if (got == cls) return {std::move(message), std::move(*line)};
+    std::optional<Reply> reply = read_message(connection, 100);
+    if (!reply) continue;
+    if (const auto* error = std::get_if<protocol::Error>(&reply->message)) {
+      throw std::runtime_error("omegad: " + error->message);
+    }
+    if (protocol::class_of(reply->message) == cls) return std::move(*reply);
   }
   throw std::runtime_error(
       fmt::format("no {} from omegad on {} within {} ms; is it running? omegactl status", cls,
                   connection.path(), timeout_ms));
 }
 
-nlohmann::json request_reload(const std::string& socket) {
+protocol::Reload request_reload(const std::string& socket) {
   Connection connection(socket);
-  await_class(connection, "VERSION", kReplyTimeoutMs);
+  await<protocol::Version>(connection);
   connection.send_line(R"({"cmd":"reload"})");
-  return await_class(connection, "RELOAD", kReplyTimeoutMs).message;
+  return await<protocol::Reload>(connection);
 }
 
 }  // namespace omega::ctl

@@ -3,13 +3,15 @@
 #pragma once
 
 #include <csignal>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <variant>
 
 #include "posix/unique_fd.hpp"
+#include "protocol/messages.hpp"
 
 namespace omega::ctl {
 
@@ -47,12 +49,17 @@ class Connection {
 
 /// A reply and the line it came in, for callers that pass it through.
 struct Reply {
-  nlohmann::json message;
+  protocol::Message message;
   std::string line;
 };
 
 /// How long a command waits for the daemon's answer to one request.
 inline constexpr int kReplyTimeoutMs = 3000;
+
+/// The next message, decoded (protocol/messages.hpp), or nullopt on timeout.
+/// Throws std::runtime_error naming the problem when the daemon sends a line
+/// this omegactl cannot read, or closes the connection.
+std::optional<Reply> read_message(Connection& connection, int timeout_ms);
 
 /// Reads until a message of class `cls` arrives, skipping others; an ERROR
 /// from the daemon throws with its message. Throws, naming the class, the
@@ -61,9 +68,19 @@ inline constexpr int kReplyTimeoutMs = 3000;
 Reply await_class(Connection& connection, std::string_view cls, int timeout_ms,
                   const volatile std::sig_atomic_t* stop = nullptr);
 
+/// await_class() for the message type T, e.g. await<protocol::Status>().
+template <typename T>
+T await(Connection& connection, int timeout_ms = kReplyTimeoutMs,
+        const volatile std::sig_atomic_t* stop = nullptr, std::string* line = nullptr) {
+  Reply reply =
+      await_class(connection, protocol::class_of(protocol::Message(T{})), timeout_ms, stop);
+  if (line != nullptr) *line = std::move(reply.line);
+  return std::get<T>(std::move(reply.message));
+}
+
 /// Asks the daemon on `socket` to reload its calibration file (the reload
-/// request, docs/protocol.md) and returns its RELOAD reply: "ok", "message",
-/// "time". Throws as await_class does, e.g. when the daemon refuses.
-nlohmann::json request_reload(const std::string& socket);
+/// request, docs/protocol.md) and returns its RELOAD reply. Throws as
+/// await_class does, e.g. when the daemon refuses.
+protocol::Reload request_reload(const std::string& socket);
 
 }  // namespace omega::ctl

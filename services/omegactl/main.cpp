@@ -8,10 +8,10 @@
 #include <csignal>
 #include <cstdio>
 #include <deque>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include "omega/names.hpp"
@@ -30,12 +30,10 @@
 
 namespace {
 
-using nlohmann::json;
+namespace protocol = omega::protocol;
 using omega::kRadToDeg;
-using omega::ctl::await_class;
 using omega::ctl::Connection;
 using omega::ctl::kReplyTimeoutMs;
-using omega::ctl::Reply;
 
 volatile std::sig_atomic_t g_stop = 0;
 
@@ -43,27 +41,29 @@ void on_stop_signal(int) {
   g_stop = 1;
 }
 
-/// The next `cls` message; with echo_raw its line is printed as it came.
-json await(Connection& connection, std::string_view cls, bool echo_raw = false) {
-  Reply reply = await_class(connection, cls, kReplyTimeoutMs, &g_stop);
-  if (echo_raw) std::printf("%s\n", reply.line.c_str());
-  return std::move(reply.message);
+/// The next message of type T; with echo_raw its line is printed as it came.
+template <typename T>
+T next_reply(Connection& connection, bool echo_raw = false) {
+  std::string line;
+  T message = omega::ctl::await<T>(connection, kReplyTimeoutMs, &g_stop, &line);
+  if (echo_raw) std::printf("%s\n", line.c_str());
+  return message;
 }
 
 int command_status(const std::string& socket, bool raw) {
   Connection connection(socket);
-  await(connection, "VERSION");
+  next_reply<protocol::Version>(connection);
   connection.send_line(R"({"cmd":"status"})");
-  const json status = await(connection, "STATUS", raw);
+  const protocol::Status status = next_reply<protocol::Status>(connection, raw);
   if (!raw) std::fputs(omega::ctl::format_status(status).c_str(), stdout);
   return 0;
 }
 
 int command_get(const std::string& socket, bool raw) {
   Connection connection(socket);
-  await(connection, "VERSION");
+  next_reply<protocol::Version>(connection);
   connection.send_line(R"({"cmd":"get"})");
-  const json omega = await(connection, "OMEGA", raw);
+  const protocol::Omega omega = next_reply<protocol::Omega>(connection, raw);
   if (!raw) std::printf("%s\n", omega::ctl::format_omega(omega).c_str());
   return 0;
 }
@@ -73,9 +73,9 @@ int command_version(const std::string& socket) {
   std::printf("omegactl %s\n", OMEGA_RELEASE);
   std::fflush(stdout);
   Connection connection(socket);
-  const json version = await(connection, "VERSION");
-  std::printf("omegad %s (protocol %d) on %s\n", version.value("release", "?").c_str(),
-              version.value("proto", 0), socket.c_str());
+  const protocol::Version version = next_reply<protocol::Version>(connection);
+  std::printf("omegad %s (protocol %d) on %s\n", version.release.c_str(), version.proto,
+              socket.c_str());
   return 0;
 }
 
@@ -120,13 +120,12 @@ const CLI::Validator kMessageRate(
     "MSG/S");
 
 int command_reload(const std::string& socket) {
-  const json result = omega::ctl::request_reload(socket);
-  const std::string message = result.value("message", "");
-  if (result.value("ok", false)) {
-    std::printf("omegad reloaded: %s\n", message.c_str());
+  const protocol::Reload result = omega::ctl::request_reload(socket);
+  if (result.ok) {
+    std::printf("omegad reloaded: %s\n", result.message.c_str());
     return 0;
   }
-  std::fprintf(stderr, "omegactl: omegad did not reload: %s\n", message.c_str());
+  std::fprintf(stderr, "omegactl: omegad did not reload: %s\n", result.message.c_str());
   return 1;
 }
 
@@ -140,11 +139,9 @@ struct WatchOptions {
 
 int command_watch(const std::string& socket, const WatchOptions& options) {
   Connection connection(socket);
-  json request = {{"cmd", "watch"}};
-  if (options.rate_hz > 0.0) request["rate_hz"] = options.rate_hz;
-  if (options.raw) request["raw"] = true;
-  await(connection, "VERSION");
-  connection.send_line(request.dump());
+  next_reply<protocol::Version>(connection);
+  connection.send_line(protocol::watch_request(
+      options.rate_hz > 0.0 ? std::optional(options.rate_hz) : std::nullopt, options.raw));
 
   const bool live = !options.json && isatty(STDOUT_FILENO) != 0;
   std::deque<std::chrono::steady_clock::time_point> arrivals;
@@ -159,44 +156,40 @@ int command_watch(const std::string& socket, const WatchOptions& options) {
       connection.send_line(R"({"cmd":"status"})");
       last_status = now;
     }
-    const auto line = connection.read_line(200);
-    if (!line) continue;
+    const std::optional<omega::ctl::Reply> reply = omega::ctl::read_message(connection, 200);
+    if (!reply) continue;
     if (options.json) {
-      std::printf("%s\n", line->c_str());
+      std::printf("%s\n", reply->line.c_str());
       std::fflush(stdout);
     }
-    const json message = json::parse(*line, nullptr, false);
-    if (message.is_discarded() || !message.is_object()) continue;
-    const std::string cls = message.value("class", "");
-    if (cls == "ERROR") {
+    if (const auto* error = std::get_if<protocol::Error>(&reply->message)) {
       // The daemon refused the watch (a rate above output.max_rate_hz, say)
       // or the status poll: nothing more will come that this command can use.
-      std::fprintf(stderr, "%somegad: %s\n", live ? "\n\n" : "",
-                   message.value("message", "").c_str());
+      std::fprintf(stderr, "%somegad: %s\n", live ? "\n\n" : "", error->message.c_str());
       return 1;
     }
-    if (cls == "STATUS") {
-      pair_rate = message.value("sampling", json::object()).value("measured_rate_hz", 0.0);
+    if (const auto* status = std::get_if<protocol::Status>(&reply->message)) {
+      pair_rate = status->sampling.measured_rate_hz;
       continue;
     }
-    if (cls != "OMEGA") continue;
+    const auto* message = std::get_if<protocol::Omega>(&reply->message);
+    if (message == nullptr) continue;
     ++received;
     if (options.json) continue;
     if (!live) {
-      std::printf("%s\n", omega::ctl::format_omega(message).c_str());
+      std::printf("%s\n", omega::ctl::format_omega(*message).c_str());
       std::fflush(stdout);
       continue;
     }
     arrivals.push_back(now);
     while (!arrivals.empty() && now - arrivals.front() > std::chrono::seconds(1))
       arrivals.pop_front();
-    const double degps =
-        message.contains("omega") ? message["omega"].get<double>() * kRadToDeg : 0.0;
+    const double degps = message->omega.value_or(0.0) * kRadToDeg;
     if (options.range_degps <= 0.0) range = std::max({range, std::abs(degps) * 1.1, 10.0});
-    const std::string faults = omega::ctl::fault_flags(message);
+    const std::string faults = omega::ctl::fault_flags(*message);
     if (!faults.empty()) last_fault = faults;
     std::printf("\x1b[2K%s  %s\n\x1b[2K%zu msg/s, %.1f pairs/s%s%s\x1b[1A\r",
-                omega::ctl::format_omega(message).c_str(),
+                omega::ctl::format_omega(*message).c_str(),
                 omega::ctl::omega_bar(degps, range, 40).c_str(), arrivals.size(), pair_rate,
                 faults.empty() ? "" : "  FAULT: ", faults.c_str());
     std::fflush(stdout);
