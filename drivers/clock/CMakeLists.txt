@@ -1,1 +1,1 @@
-target_sources(omega_drivers PRIVATE monotonic_clock.cpp manual_clock.cpp)
+target_sources(omega_clock PRIVATE monotonic_clock.cpp manual_clock.cpp)

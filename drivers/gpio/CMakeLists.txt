@@ -1,6 +1,6 @@
 # The GPIO trigger. Every libgpiod call sits in one backend source, picked here
 # by the libgpiodcxx version pkg-config found (cmake/Dependencies.cmake).
-target_sources(omega_drivers PRIVATE
+target_sources(omega_gpio PRIVATE
   trigger.cpp
   gpio_errors.cpp
   periodic_ticker.cpp
@@ -25,6 +25,6 @@ else()
     "releases, or point PKG_CONFIG_PATH at a libgpiod of a supported version.")
 endif()
 message(STATUS "GPIO backend: libgpiod ${GPIODCXX_VERSION} (drivers/gpio/${omega_gpio_backend})")
-target_sources(omega_drivers PRIVATE gpio_backend_support.cpp ${omega_gpio_backend})
+target_sources(omega_gpio PRIVATE gpio_backend_support.cpp ${omega_gpio_backend})
 # On the target, not the source: a unity build drops a source's own definitions.
-target_compile_definitions(omega_drivers PRIVATE OMEGA_GPIOD_VERSION="${GPIODCXX_VERSION}")
+target_compile_definitions(omega_gpio PRIVATE OMEGA_GPIOD_VERSION="${GPIODCXX_VERSION}")

@@ -1,2 +1,2 @@
-# Sources of this module are added to omega_drivers with target_sources().
-target_sources(omega_drivers PRIVATE mpu9150_plan.cpp mpu9150.cpp fake_ak8975.cpp fake_mpu9150.cpp)
+# The MPU-9150 and its AK8975: the driver, its plan, and the fake chips.
+target_sources(omega_mpu9150 PRIVATE mpu9150_plan.cpp mpu9150.cpp fake_ak8975.cpp fake_mpu9150.cpp)
