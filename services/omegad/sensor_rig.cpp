@@ -196,44 +196,6 @@ std::vector<sim::Quat> pose_cycle(const SimulationConfig& s) {
   return sim::random_orientations(static_cast<std::size_t>(s.pose_count), s.seed);
 }
 
-/// simulation.profile = "poses": the body held still in a cycle of
-/// orientations, each for hold_s, then turned to the next over move_s by a
-/// raised-cosine slew about the body origin (so the rate and its derivative
-/// are continuous and the turn shows in both gyros and accelerometers).
-/// Before sim time 0 it rests in the first pose.
-class StillPosesMotion final : public sim::MotionProfile {
- public:
-  StillPosesMotion(std::vector<sim::Quat> poses, double hold_s, double move_s)
-      : poses_(std::move(poses)), hold_s_(hold_s), move_s_(move_s) {}
-
-  [[nodiscard]] sim::RigidState state(double t) const override {
-    const double period = hold_s_ + move_s_;
-    const double since = std::max(t, 0.0);
-    const double cycles = std::floor(since / period);
-    const double phase = since - cycles * period;
-    const auto k = static_cast<std::size_t>(cycles) % poses_.size();
-    sim::RigidState s;
-    s.orientation = poses_[k];
-    if (phase < hold_s_) return s;
-    const sim::Quat& next = poses_[(k + 1) % poses_.size()];
-    const Eigen::AngleAxisd turn(poses_[k].conjugate() * next);  // in body axes
-    const double x = std::numbers::pi * (phase - hold_s_) / move_s_;
-    const double fraction = 0.5 * (1.0 - std::cos(x));
-    const double rate = 0.5 * std::numbers::pi / move_s_ * std::sin(x);
-    const double accel =
-        0.5 * std::numbers::pi * std::numbers::pi / (move_s_ * move_s_) * std::cos(x);
-    s.orientation = poses_[k] * sim::Quat(Eigen::AngleAxisd(fraction * turn.angle(), turn.axis()));
-    s.omega = rate * turn.angle() * turn.axis();
-    s.alpha = accel * turn.angle() * turn.axis();
-    return s;
-  }
-
- private:
-  std::vector<sim::Quat> poses_;
-  double hold_s_;
-  double move_s_;
-};
-
 /// Sim time 0, the first release, on the daemon's monotonic clock. "start":
 /// release_after_s after start-up, so the arm is at rest while the chips
 /// come up and the estimators start, and a user sees the swing begin.
@@ -276,8 +238,8 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
   try {
     sim::check_rig(rig);
     if (s.profile == "poses") {
-      motion_ =
-          std::make_shared<const StillPosesMotion>(pose_cycle(s), s.pose_hold_s, s.pose_move_s);
+      motion_ = std::make_shared<const sim::StillPosesMotion>(pose_cycle(s), s.pose_hold_s,
+                                                              s.pose_move_s);
     } else {
       motion_ = std::make_shared<const sim::PendulumMotion>(pendulum);
     }

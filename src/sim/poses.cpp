@@ -1,8 +1,12 @@
 #include "omega/sim/poses.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
+#include <numbers>
 #include <random>
 #include <stdexcept>
+#include <utility>
 
 #include "detail.hpp"
 #include "omega/sim/noise.hpp"
@@ -96,6 +100,36 @@ std::vector<Quat> random_orientations(std::size_t n, std::uint64_t seed) {
     out.push_back(Quat(w, x, y, z).normalized());
   }
   return out;
+}
+
+StillPosesMotion::StillPosesMotion(std::vector<Quat> poses, double hold_s, double move_s)
+    : poses_(std::move(poses)), hold_s_(hold_s), move_s_(move_s) {
+  if (poses_.empty()) throw std::invalid_argument("a cycle of poses needs at least one pose");
+  if (!(hold_s_ >= 0.0) || !(move_s_ > 0.0)) {
+    throw std::invalid_argument("a cycle of poses needs hold_s >= 0 and move_s > 0");
+  }
+}
+
+RigidState StillPosesMotion::state(double t) const {
+  const double period = hold_s_ + move_s_;
+  const double since = std::max(t, 0.0);
+  const double cycles = std::floor(since / period);
+  const double phase = since - cycles * period;
+  const auto k = static_cast<std::size_t>(cycles) % poses_.size();
+  RigidState s;
+  s.orientation = poses_[k];
+  if (phase < hold_s_) return s;
+  const Quat& next = poses_[(k + 1) % poses_.size()];
+  const Eigen::AngleAxisd turn(poses_[k].conjugate() * next);  // in body axes
+  const double x = std::numbers::pi * (phase - hold_s_) / move_s_;
+  const double fraction = 0.5 * (1.0 - std::cos(x));
+  const double rate = 0.5 * std::numbers::pi / move_s_ * std::sin(x);
+  const double accel =
+      0.5 * std::numbers::pi * std::numbers::pi / (move_s_ * move_s_) * std::cos(x);
+  s.orientation = poses_[k] * Quat(Eigen::AngleAxisd(fraction * turn.angle(), turn.axis()));
+  s.omega = rate * turn.angle() * turn.axis();
+  s.alpha = accel * turn.angle() * turn.axis();
+  return s;
 }
 
 }  // namespace omega::sim

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
+#include <vector>
 
 namespace omega::sim {
 namespace {
@@ -87,6 +89,45 @@ TEST(Poses, RandomOrientationsCoverTheSphere) {
   EXPECT_LT((second - Mat3::Identity() / 3.0).cwiseAbs().maxCoeff(), 0.03);
   EXPECT_EQ(random_orientations(3, 17)[2].coeffs(), q[2].coeffs());
   EXPECT_THROW((void)orientation_with_up(Vec3::Zero()), std::invalid_argument);
+}
+
+TEST(StillPosesMotion, HoldsEachPoseThenTurnsSmoothlyOntoTheNext) {
+  const auto six = six_position_orientations();
+  const std::vector<Quat> poses{six[0], six[2], six[4]};  // +X, +Y, +Z up
+  const double hold_s = 2.0;
+  const double move_s = 1.0;
+  const StillPosesMotion motion(poses, hold_s, move_s);
+  for (const double t : {-5.0, 0.0, 1.999}) {
+    const RigidState s = motion.state(t);
+    EXPECT_LT(s.orientation.angularDistance(poses[0]), 1e-12) << t;
+    EXPECT_EQ(s.omega.norm(), 0.0) << "held still at " << t;
+  }
+  // The slew starts and ends at rest and is fastest half-way.
+  EXPECT_NEAR(motion.state(hold_s).omega.norm(), 0.0, 1e-12);
+  const double angle = poses[0].angularDistance(poses[1]);
+  EXPECT_GT(angle, 1.0) << "a turn worth the name";
+  EXPECT_NEAR(motion.state(hold_s + move_s / 2.0).omega.norm(),
+              std::numbers::pi / 2.0 / move_s * angle, 1e-12);
+  EXPECT_NEAR(motion.state(hold_s + move_s / 2.0).alpha.norm(), 0.0, 1e-9);
+  EXPECT_LT(motion.state(hold_s + move_s - 1e-9).orientation.angularDistance(poses[1]), 1e-8);
+  EXPECT_LT(motion.state(hold_s + move_s).orientation.angularDistance(poses[1]), 1e-12);
+  // The rate it reports is the turn it makes: integrated over the slew, the
+  // angle between the two poses.
+  double turned = 0.0;
+  const int steps = 10000;
+  for (int i = 0; i < steps; ++i) {
+    const double t = hold_s + (i + 0.5) * move_s / steps;
+    turned += motion.state(t).omega.norm() * move_s / steps;
+  }
+  EXPECT_NEAR(turned, angle, 1e-6);
+  // After the last pose, the first again.
+  EXPECT_LT(motion.state(3 * (hold_s + move_s) + 0.5).orientation.angularDistance(poses[0]), 1e-12);
+}
+
+TEST(StillPosesMotion, RefusesACycleItCannotRun) {
+  EXPECT_THROW(StillPosesMotion({}, 1.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(StillPosesMotion({Quat::Identity()}, -1.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(StillPosesMotion({Quat::Identity()}, 1.0, 0.0), std::invalid_argument);
 }
 
 }  // namespace

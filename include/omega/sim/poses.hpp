@@ -57,4 +57,22 @@ struct PoseAverage {
 /// n orientations drawn uniformly over the rotation group (std::mt19937_64(seed)).
 [[nodiscard]] std::vector<Quat> random_orientations(std::size_t n, std::uint64_t seed);
 
+/// A calibration session as a motion: the body held still in a cycle of
+/// orientations, each for hold_s, then turned to the next over move_s by a
+/// raised-cosine slew about the body origin, so that the rate and its
+/// derivative are continuous and the turn shows in both gyros and
+/// accelerometers. Before time 0 it rests in the first pose. (omegad's
+/// simulation.profile = "poses" rehearses a guided calibration on it.)
+class StillPosesMotion final : public MotionProfile {
+ public:
+  /// Throws std::invalid_argument for no poses, hold_s < 0 or move_s <= 0.
+  StillPosesMotion(std::vector<Quat> poses, double hold_s, double move_s);
+  [[nodiscard]] RigidState state(double t) const override;
+
+ private:
+  std::vector<Quat> poses_;
+  double hold_s_;
+  double move_s_;
+};
+
 }  // namespace omega::sim
