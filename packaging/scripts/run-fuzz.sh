@@ -9,7 +9,7 @@ set -euo pipefail
 src=$(cd "$(dirname "$0")/../.." && pwd)
 build=${1:-build-fuzz}
 seconds=${2:-60}
-targets=(request config calibration recording)
+targets=(request message config calibration recording)
 
 # clang and its runtime (libFuzzer, the sanitizers) in the release's default version:
 # 14 on Debian 12, 19 on Debian 13.

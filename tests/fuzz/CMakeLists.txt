@@ -1,5 +1,6 @@
 # libFuzzer targets for every parser of outside input: a client's request
-# line, the configuration file, a calibration record and a recording.
+# line, a message as a client reads it, the configuration file, a
+# calibration record and a recording.
 # packaging/scripts/run-fuzz.sh builds them with clang and runs each for a
 # bounded time on its seed corpus (corpus/<name>/) and its regressions
 # (regressions/<name>/: inputs that once crashed, kept so they never again).
@@ -10,6 +11,7 @@ function(omega_add_fuzzer name source)
 endfunction()
 
 omega_add_fuzzer(fuzz_request fuzz_request.cpp omega_service)
+omega_add_fuzzer(fuzz_message fuzz_message.cpp omega_protocol)
 omega_add_fuzzer(fuzz_config fuzz_config.cpp omega_service)
 omega_add_fuzzer(fuzz_calibration fuzz_calibration.cpp omega_core)
 omega_add_fuzzer(fuzz_recording fuzz_recording.cpp omega_recording)
