@@ -46,7 +46,7 @@ int run_with_stdin(const std::vector<std::string>& argv, const std::string& stdi
 CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
                              const std::string& pose_set, std::int64_t seed,
                              const std::vector<std::string>& extra_args, std::string& transcript,
-                             double pose_hold_s = 2.0, int pose_count = 8) {
+                             double pose_hold_s = 2.0, int pose_count = 8, int samples = 100) {
   const std::string calibration = dir.file("calibration.toml");
   SimConfig config;
   config.set("simulation", "profile", "poses")
@@ -62,7 +62,8 @@ CalibrationRecord run_guided(const TempDir& dir, const std::string& procedure,
   test::write_file(dir.file("enter.txt"), std::string(400, '\n'));
   const std::string out = dir.file("calibrate.out");
   std::vector<std::string> argv = {
-      OMEGACTL_BINARY, "--socket", daemon.socket(), "calibrate", procedure, "--samples", "100"};
+      OMEGACTL_BINARY, "--socket",  daemon.socket(),        "calibrate",
+      procedure,       "--samples", std::to_string(samples)};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   const int code = run_with_stdin(argv, dir.file("enter.txt"), out, 120000);
   transcript = read_file(out);
@@ -189,9 +190,13 @@ TEST(CalibrateGuided, InPlaneRecoversTheArmPlaneOfEachChip) {
   std::string transcript;
   // Long holds: a take that ends as the body starts to turn passes the
   // stillness test with up to ~2.5 mg of bias, which this design amplifies
-  // (below); the rarer such takes, the steadier the check.
-  const CalibrationRecord record =
-      run_guided(dir, "plane", "plane", kSeed, {}, transcript, /*pose_hold_s=*/6.0);
+  // (below); the rarer such takes, the steadier the check. And 400 samples
+  // a pose: the design multiplies each pose mean's noise by several (below),
+  // and with 100 samples (0.9 mg a mean) the worst of the 16 points checked
+  // came out 14 mg off once in a loaded run; 400 halve that noise.
+  const CalibrationRecord record = run_guided(dir, "plane", "plane", kSeed, {}, transcript,
+                                              /*pose_hold_s=*/6.0, /*pose_count=*/8,
+                                              /*samples=*/400);
   EXPECT_THAT(transcript, HasSubstr("Pose 5 of 5: set the arm at -45 degrees"));
   EXPECT_EQ(record.method, CalibrationMethod::kInPlane);
   const auto errors =
