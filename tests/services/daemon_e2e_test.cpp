@@ -365,9 +365,12 @@ TEST_F(SimDaemon, FusedEstimatesAgreeWithTheTruthWithinTheirSigma) {
   EXPECT_LT(c.rms_degps, 2.0);
   EXPECT_GE(static_cast<double>(c.within_2_sigma) / static_cast<double>(c.used), 0.60);
   // The gyros (filtered alike) and the truth describe the same instant, to
-  // within the chips' sample phase (each returns its newest sample, up to one
-  // 1 ms chip period old); a misplaced filter delay would show in full.
-  EXPECT_LT(std::abs(c.gyro_offset_ms), 1.0);
+  // within when the sample was taken: each chip returns its newest sample,
+  // taken up to one 1 ms chip period before the read, and a read a busy host
+  // makes late still counts as the strobe's while it ends within the tag
+  // window (the strobe, 1.04 ms, and one sample), so a loaded run comes out
+  // about 1 ms off (0.9 ms seen). A misplaced filter delay (50 ms) would show in full.
+  EXPECT_LT(std::abs(c.gyro_offset_ms), 2.0);
   EXPECT_LT(c.gyro_residual_rms_degps, 0.6) << "0.5 % residual gyro scale is 0.26 deg/s RMS";
 }
 
@@ -388,7 +391,8 @@ TEST(SimTruth, WithIdealChipsTheChainAddsNoError) {
   const TruthComparison c = compare_with_truth(collect(clients, 3000)[0].messages);
   ASSERT_GT(c.centripetal_used, 300u);
   EXPECT_LT(c.centripetal_rms_degps, 0.5);
-  EXPECT_LT(std::abs(c.gyro_offset_ms), 1.0) << "ideal gyros see the truth at the same instant";
+  // Within the tag window: see FusedEstimatesAgreeWithTheTruthWithinTheirSigma.
+  EXPECT_LT(std::abs(c.gyro_offset_ms), 2.0) << "ideal gyros see the truth at the same instant";
   EXPECT_LT(c.gyro_residual_rms_degps, 0.3);
   EXPECT_EQ(daemon.terminate().code, 0);
 }
