@@ -43,7 +43,7 @@ TEST(RecordE2e, ReplayReproducesTheDaemonsPublishedValuesBitForBit) {
   std::thread recorder([&] {
     // No configuration file: the pipeline's settings come from STATUS.
     recorded = test::run_program(
-        {OMEGACTL_BINARY, "record", file, "--seconds", "4", "--socket", daemon.socket()},
+        {OMEGACTL_BINARY, "record", file, "--seconds", "5", "--socket", daemon.socket()},
         dir.file("record.out"), dir.file("record.err"), 20000);
   });
   std::map<std::uint64_t, json> published;
@@ -76,10 +76,12 @@ TEST(RecordE2e, ReplayReproducesTheDaemonsPublishedValuesBitForBit) {
     ++compared;
     if (std::isfinite(v.omega)) ++with_omega;
   });
-  EXPECT_GE(rows, 600u) << "4 s at 200 Hz, less the 0.5 s stall";
+  EXPECT_GE(rows, 600u) << "5 s at 200 Hz, less the 0.5 s stall";
   EXPECT_EQ(restarts, 2u) << "the stall must fall inside the recording";
-  // The daemon was up about a second before the recording; the stall came at
-  // 3 s: at least 1.5 s of pairs follow it, most of them with an estimate.
+  // The recording starts when omegactl is up, half a second to a second
+  // after the daemon (later under the sanitizers); the stall comes at 3 s,
+  // and 5 s of recording leave at least 1.5 s of pairs after it, most of
+  // them with an estimate. (With 4 s, a quick start left 293.)
   EXPECT_GE(compared, 300u);
   EXPECT_GE(with_omega, 200u);
   EXPECT_FALSE(::testing::Test::HasFailure()) << test::read_file(dir.file("record.out"));

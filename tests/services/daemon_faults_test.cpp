@@ -319,6 +319,7 @@ TEST(Faults, TriggerThatJitters) {
   std::size_t inside = 0;
   std::size_t irregular_inside = 0;
   std::size_t with_omega_inside = 0;
+  std::size_t aligned_inside = 0;
   std::size_t before = 0;
   std::size_t irregular_before = 0;
   std::uint64_t irregular_seen = 0;  ///< of the pairs STATUS counted
@@ -328,8 +329,13 @@ TEST(Faults, TriggerThatJitters) {
     if (t_of(m) > on + kPeriodNs && t_of(m) <= off) {
       ++inside;
       if (irregular) ++irregular_inside;
-      // Uneven steps, not bad data: the estimate is still made.
-      if (m.contains("omega") && m["omega"].is_number()) ++with_omega_inside;
+      // Uneven steps, not bad data: the estimate is still made, for every
+      // pair whose tags held (a late read on a loaded host loses its tags
+      // and is held, with or without jitter).
+      if (!has_flag(m, "misaligned")) {
+        ++aligned_inside;
+        if (m.contains("omega") && m["omega"].is_number()) ++with_omega_inside;
+      }
     }
     if (t_of(m) < on) {
       ++before;
@@ -345,7 +351,7 @@ TEST(Faults, TriggerThatJitters) {
   // jitter, the wake-up latency included): the fault's must stand out.
   EXPECT_GT(irregular_inside, inside / 8) << "a jittering trigger shows in the flags";
   EXPECT_GT(irregular_inside * before, 2 * irregular_before * inside);
-  EXPECT_GE(with_omega_inside, inside * 95 / 100);
+  EXPECT_GE(with_omega_inside, aligned_inside * 95 / 100);
   // STATUS counts every flagged pair: those the watcher saw, and at most
   // every pair before its first.
   const auto counted = run.status["acquisition"]["irregular_ticks"].get<std::uint64_t>();
