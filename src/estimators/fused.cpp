@@ -12,7 +12,9 @@
 
 #include "consistency_monitor.hpp"
 #include "omega/estimators.hpp"
+#include "rate_acquisition.hpp"
 #include "rate_ekf.hpp"
+#include "stillness_detector.hpp"
 
 namespace omega {
 
@@ -32,8 +34,12 @@ using fused_detail::Innovation;
 using fused_detail::kAlphaChannel;
 using fused_detail::kAlphaSign;
 using fused_detail::kRow;
+using fused_detail::RateAcquisition;
 using fused_detail::RateEkf;
 using fused_detail::Row;
+using fused_detail::StillnessDetector;
+using fused_detail::StillnessNoise;
+using fused_detail::Verdict;
 
 template <int R>
 class FusedCore final : public FusedEstimator::Impl {
@@ -48,7 +54,9 @@ class FusedCore final : public FusedEstimator::Impl {
         noise_(differential_noise(context)),
         // Updates come once per correlation span (advance()).
         monitor_(static_cast<int>(std::lround(kConsistencyWindowS * context.sample_rate_hz /
-                                              noise_.correlation_samples))) {
+                                              noise_.correlation_samples))),
+        still_(static_cast<int>(std::lround(config.still_block_s * context.sample_rate_hz)),
+               config.still_blocks, context.sample_rate_hz) {
     // Columns: a1 along (d_hat, e2, e3) in g (the differential scale and
     // misalignment E2 - E1 acting on the common specific force), y (sensor
     // 2's own scale and misalignment acting on the difference itself), the
@@ -128,18 +136,18 @@ class FusedCore final : public FusedEstimator::Impl {
     } else {
       coast_s_ = 0.0;
       // Stillness is a property of the data, not of a filter: one test.
-      const Verdict verdict = observe_stillness(y, regressor(a1_frame, y, 0.0), input.accel1_mps2);
+      const Verdict verdict = still_.add(y, regressor(a1_frame, y, 0.0), input.accel1_mps2)
+                                  ? still_.judge(stillness_noise(input.accel1_mps2))
+                                  : Verdict::kNone;
       const bool update_due = --samples_to_update_ <= 0;
       if (update_due) samples_to_update_ = noise_.correlation_samples;
       if constexpr (R == 2) {
         if (phase_ == Phase::kStart || phase_ == Phase::kAcquire) {
           if (acq_fresh_) {
-            acq_ = Acquisition{};
-            acq_.m0 = -y(0);
-            acq_.alpha_previous = raw_alpha(y);
+            acquisition_.begin(-y(0), raw_alpha(y));
             acq_fresh_ = false;
           } else {
-            accumulate_acquisition(y, dt);
+            acquisition_.add(-y(0), raw_alpha(y), dt);
           }
         }
       }
@@ -182,13 +190,6 @@ class FusedCore final : public FusedEstimator::Impl {
   /// kAcquire (kGeneral): moving, the direction of the rate found by a fit
   ///   (solve_initial_rate) before one filter starts.
   enum class Phase : std::uint8_t { kStart, kBranches, kAcquire, kTrack };
-
-  enum class Verdict : std::uint8_t {
-    kNone,    ///< inside a block
-    kMoving,  ///< a block ended that was not still
-    kStill,   ///< a still block, not yet enough of them
-    kRest,    ///< a run of still blocks that agree: at rest
-  };
 
   /// [a1 / g; y; 1], except that the centripetal entry of y is the model's
   /// -|w|^2, not the measured y1: the measured one would carry the very noise
@@ -243,116 +244,19 @@ class FusedCore final : public FusedEstimator::Impl {
     return a;
   }
 
-  /// Acquisition: omega(t) = omega0 + I(t) - b t, I the integral of the
-  /// measured alpha and b its (unknown, constant) error; |omega(t)|^2 =
-  /// m(t) - k, k the unknown offset of the centripetal signal. To first
-  /// order in b,
-  ///   m(t) - m0 - |I|^2 = k' + 2 omega0 . I - 2 t (omega0 . b) - 2 t (I . b),
-  /// linear in (k', omega0, omega0 . b, b): least squares. Estimating b and
-  /// k' keeps the fit honest over windows long enough for alpha to excite
-  /// every direction.
-  void accumulate_acquisition(const Vec3& y, double dt) {
-    const Rates a = raw_alpha(y);
-    acq_.integral += 0.5 * (a + acq_.alpha_previous) * dt;
-    acq_.alpha_previous = a;
-    acq_.elapsed_s += dt;
-    const double t = acq_.elapsed_s;
-    Fit phi;
-    phi(0) = 1.0;
-    phi.template segment<R>(1) = 2.0 * acq_.integral;
-    phi(1 + R) = -2.0 * t;
-    phi.template segment<R>(2 + R) = -2.0 * t * acq_.integral;
-    const double residual = -y(0) - acq_.m0 - acq_.integral.squaredNorm();
-    acq_.normal += phi * phi.transpose();
-    acq_.rhs += residual * phi;
-  }
-
+  /// kGeneral in motion: the acquisition fit (rate_acquisition.hpp) starts
+  /// the filter once it has decided.
   void try_resolve(double squared, double y1_sigma_total) {
-    Rates omega0;
-    RateCov cov;
-    Rates bias;
-    if (solve_initial_rate(y1_sigma_total, omega0, cov, bias)) {
-      const double floor = config_.initial_rate_sigma_radps;
-      const bool decisive = cov.trace() < R * std::max(0.04 * omega0.squaredNorm(), floor * floor);
-      if (decisive) {
-        const Rates now = omega0 + acq_.integral - bias * acq_.elapsed_s;
-        ekf_.start(now, cov + RateCov::Identity() * floor * floor);
-        begin_tracking();
-        return;
-      }
-    }
-    if (acq_.elapsed_s > kAcquireRestartS) {
-      // A steady spin never decides; restart so old sums do not pile up.
-      const Rates keep = acq_.alpha_previous;
-      acq_ = Acquisition{};
-      acq_.m0 = squared;
-      acq_.alpha_previous = keep;
-    }
-  }
-
-  /// omega0, its covariance (the rate now shares it, to first order) and the
-  /// alpha error b. In kGeneral, a component of omega0 along a direction
-  /// alpha has not excited stays undetermined; it is accepted as zero when
-  /// |omega0|^2 = m0 leaves no room for it, and otherwise the fit waits.
-  bool solve_initial_rate(double y1_sigma_total, Rates& omega0, RateCov& cov, Rates& bias) const {
     // Samples are correlated over correlation_samples: weight accordingly.
     const double noise2 =
         noise_.filtered_variance * static_cast<double>(noise_.correlation_samples);
-    // The sums are those of the linear form in theta = (k', omega0, c, b);
-    // the fit itself keeps c = omega0 . b (a free c would be collinear with
-    // omega0 for a body starting from rest under constant alpha, I ~ t).
-    // Gauss-Newton on p = (k', omega0, b), from p = 0.
-    constexpr int kP = 1 + 2 * R;
-    using Param = Eigen::Matrix<double, kP, 1>;
-    using ParamCov = Eigen::Matrix<double, kP, kP>;
-    Param p = Param::Zero();
-    ParamCov inverse = ParamCov::Zero();
-    for (int iteration = 0; iteration < 4; ++iteration) {
-      const Rates w0 = p.template segment<R>(1);
-      const Rates b = p.template segment<R>(1 + R);
-      Fit theta;
-      theta(0) = p(0);
-      theta.template segment<R>(1) = w0;
-      theta(1 + R) = w0.dot(b);
-      theta.template segment<R>(2 + R) = b;
-      Eigen::Matrix<double, kFit, kP> G = Eigen::Matrix<double, kFit, kP>::Zero();
-      G(0, 0) = 1.0;
-      G.template block<R, R>(1, 1).setIdentity();
-      G.template block<1, R>(1 + R, 1) = b.transpose();
-      G.template block<1, R>(1 + R, 1 + R) = w0.transpose();
-      G.template block<R, R>(2 + R, 1 + R).setIdentity();
-      const ParamCov H = G.transpose() * acq_.normal * G;
-      const Param gradient = G.transpose() * (acq_.rhs - acq_.normal * theta);
-      const Eigen::SelfAdjointEigenSolver<ParamCov> eig(H);
-      const auto& lambda = eig.eigenvalues();
-      if (!(lambda(kP - 1) > 0.0)) return false;
-      // Pseudo-inverse: directions the data do not constrain get a huge
-      // variance instead of a division by (almost) zero.
-      inverse.setZero();
-      for (int i = 0; i < kP; ++i) {
-        const double l = std::max(lambda(i), 1e-12 * lambda(kP - 1));
-        inverse += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / l;
-      }
-      p += inverse * gradient;
+    Rates now;
+    RateCov cov;
+    if (acquisition_.resolve(squared, y1_sigma_total, noise2, config_.initial_rate_sigma_radps, now,
+                             cov)) {
+      ekf_.start(now, cov);
+      begin_tracking();
     }
-    omega0 = p.template segment<R>(1);
-    bias = p.template segment<R>(1 + R);
-    cov = noise2 * inverse.template block<R, R>(1, 1);
-    if constexpr (R == 2) {
-      const Eigen::SelfAdjointEigenSolver<RateCov> rate_eig(cov);
-      const double worst = rate_eig.eigenvalues()(1);
-      const Rates poor = rate_eig.eigenvectors().col(1);
-      const double well_sq = omega0.squaredNorm() - std::pow(omega0.dot(poor), 2);
-      if (worst > std::max(0.04 * omega0.squaredNorm(), 1e-4)) {
-        const double room = acq_.m0 - p(0) - well_sq;
-        if (room > 3.0 * y1_sigma_total) return false;
-        omega0 -= omega0.dot(poor) * poor;
-        cov += (std::max(room, 0.0) + y1_sigma_total - worst) * poor * poor.transpose();
-      }
-    } else {
-      (void)y1_sigma_total;
-    }
-    return true;
   }
 
   /// kFixedAxis, moving, at a rate whose magnitude y1 gives, within the
@@ -457,7 +361,7 @@ class FusedCore final : public FusedEstimator::Impl {
   /// the data, and (with the history cleared) at reset.
   void restart_acquisition() noexcept {
     phase_ = Phase::kStart;
-    still_ = Stillness{};
+    still_.reset();
     branch_count_ = 0;
     monitor_.reset();
     acq_fresh_ = true;
@@ -517,76 +421,19 @@ class FusedCore final : public FusedEstimator::Impl {
 
   void apply_rest(Ekf& ekf) const {
     const double r_rate = config_.rest_rate_sigma_radps * config_.rest_rate_sigma_radps;
-    ekf.update_at_rest(still_.reference_y, still_.reference_u, r_rate, noise_variance());
+    ekf.update_at_rest(still_.reference_y(), still_.reference_u(), r_rate, noise_variance());
   }
 
-  /// Block-wise stillness test. A block (still_block_s) is still when
-  ///  - every channel of y and of a1 stays within a band of kStillRange
-  ///    per-sample noise sigmas (nothing moves fast inside it),
-  ///  - its mean alpha (y2, y3) is within kStillShift sigmas of zero, the
-  ///    sigma being the calibration residual plus the noise of a block mean
-  ///    (a turning point is not rest: alpha is large there), and
-  ///  - its mean centripetal signal is compatible with rest.
-  /// The body is at rest once still_blocks consecutive blocks are, with
-  /// block means of y and a1 that agree within kStillShift sigmas of a block
-  /// mean's noise (a slow rotation about a non-vertical axis turns a1).
-  Verdict observe_stillness(const Vec3& y, const Row& u, const Vec3& accel1) {
-    Stillness& st = still_;
-    if (st.count == 0) {
-      st.y_min = st.y_max = y;
-      st.a_min = st.a_max = accel1;
-      st.y_sum.setZero();
-      st.u_sum.setZero();
-    }
-    st.y_min = st.y_min.cwiseMin(y);
-    st.y_max = st.y_max.cwiseMax(y);
-    st.a_min = st.a_min.cwiseMin(accel1);
-    st.a_max = st.a_max.cwiseMax(accel1);
-    st.y_sum += y;
-    st.u_sum += u;
-    if (++st.count < block_samples()) return Verdict::kNone;
-
-    const double block_s = st.count / context_.sample_rate_hz;
-    const Vec3 y_mean = st.y_sum / st.count;
-    const Row u_mean = st.u_sum / st.count;
-    st.count = 0;
-    const double sy = std::sqrt(noise_variance());
-    const double sa = noise_.accel_filtered_sigma * std::sqrt(noise_scale2_);
-    const double sy_mean = std::sqrt(noise_.psd * noise_scale2_ / block_s);
-    const double sa_mean = std::sqrt(noise_.accel_psd * noise_scale2_ / block_s);
-    const double s_alpha = std::sqrt(systematic_variance(accel1) + sy_mean * sy_mean);
-    const double rest = rest_rate(std::sqrt(noise_variance() + systematic_variance(accel1)));
-    const bool block_still = (st.y_max - st.y_min).maxCoeff() < kStillRange * sy &&
-                             (st.a_max - st.a_min).maxCoeff() < kStillRange * sa &&
-                             std::abs(y_mean(1)) < kStillShift * s_alpha &&
-                             std::abs(y_mean(2)) < kStillShift * s_alpha &&
-                             -y_mean(0) < rest * rest;
-    if (!block_still) {
-      st.blocks = 0;
-      return Verdict::kMoving;
-    }
-    const double shift = kStillShift * std::sqrt(2.0);  // difference of two means
-    const bool agrees =
-        st.blocks > 0 && (y_mean - st.reference_y).cwiseAbs().maxCoeff() < shift * sy_mean &&
-        ((u_mean - st.reference_u).template head<3>() * kStandardGravity).cwiseAbs().maxCoeff() <
-            shift * sa_mean;
-    if (!agrees) {
-      // A still block that differs from the run before it: the body moved
-      // between them. It starts a new run.
-      const bool moved = st.blocks > 0;
-      st.blocks = 1;
-      st.reference_y = y_mean;
-      st.reference_u = u_mean;
-      if (moved) return Verdict::kMoving;
-      return config_.still_blocks <= 1 ? Verdict::kRest : Verdict::kStill;
-    }
-    ++st.blocks;
-    return st.blocks >= config_.still_blocks ? Verdict::kRest : Verdict::kStill;
-  }
-
-  int block_samples() const {
-    return std::max(2,
-                    static_cast<int>(std::lround(config_.still_block_s * context_.sample_rate_hz)));
+  /// The noise a stillness block is judged against, at this a1.
+  StillnessNoise stillness_noise(const Vec3& accel1) const {
+    StillnessNoise n;
+    n.y_sigma = std::sqrt(noise_variance());
+    n.accel_sigma = noise_.accel_filtered_sigma * std::sqrt(noise_scale2_);
+    n.y_psd = noise_.psd * noise_scale2_;
+    n.accel_psd = noise_.accel_psd * noise_scale2_;
+    n.systematic_variance = systematic_variance(accel1);
+    n.rest_rate = rest_rate(std::sqrt(noise_variance() + systematic_variance(accel1)));
+    return n;
   }
 
   Estimate output(const EstimatorInput& input, const Vec3& y, const Vec3& a1_frame,
@@ -671,22 +518,9 @@ class FusedCore final : public FusedEstimator::Impl {
     return est;
   }
 
-  struct Stillness {
-    int count = 0;   ///< samples in the current block
-    int blocks = 0;  ///< consecutive still blocks that agree
-    Vec3 y_min = Vec3::Zero(), y_max = Vec3::Zero(), y_sum = Vec3::Zero();
-    Vec3 a_min = Vec3::Zero(), a_max = Vec3::Zero();
-    Row u_sum = Row::Zero();
-    Vec3 reference_y = Vec3::Zero();  ///< mean of the first block of the run
-    Row reference_u = Row::Zero();
-  };
-  /// Range (max - min) of a still block, and the largest shift of a block
-  /// mean from the first, in filtered-noise sigmas.
-  static constexpr double kStillRange = 6.0;
   /// The part of the alpha channel's scale error that stays in the rate on
   /// simulated swings (90-99 % coverage from 0.7 to 0.9).
   static constexpr double kUnestimatedAlphaScaleShare = 0.8;
-  static constexpr double kStillShift = 3.0;
 
   /// Hypotheses about a rate met in motion (kFixedAxis): its sign times
   /// its magnitude (the spread of y1 over +-kMagnitudeSpanSigmas). kGeneral
@@ -705,38 +539,23 @@ class FusedCore final : public FusedEstimator::Impl {
     double log_weight = 0.0;  ///< log evidence, the best branch at 0
   };
 
-  static constexpr int kFit = 2 + 2 * R;  ///< k', omega0, omega0 . b, b
-  using Fit = Eigen::Matrix<double, kFit, 1>;
-  using FitCov = Eigen::Matrix<double, kFit, kFit>;
-  struct Acquisition {
-    double m0 = 0.0;
-    double elapsed_s = 0.0;
-    Rates integral = Rates::Zero();
-    Rates alpha_previous = Rates::Zero();
-    FitCov normal = FitCov::Zero();
-    Fit rhs = Fit::Zero();
-  };
-  /// A fit that has not decided in this long starts again from the current
-  /// sample (its first-order treatment of b loses accuracy as b t grows).
-  static constexpr double kAcquireRestartS = 10.0;
-
   EstimatorContext context_;
   FusedConfig config_;
   DifferentialNoise noise_;
   Ekf ekf_;
-  Acquisition acq_;
+  RateAcquisition<R> acquisition_;
   bool acq_fresh_ = true;
   Phase phase_ = Phase::kStart;
   std::array<Branch, kBranchCount> branches_{};
   int branch_count_ = 0;
   ConsistencyMonitor monitor_;
+  StillnessDetector still_;
   double noise_scale2_ = 1.0;  ///< measured / modelled noise variance, >= 1
   Vec3 y_previous_ = Vec3::Zero();
   Vec3 a1_previous_ = Vec3::Zero();
   bool has_previous_ = false;
   double coast_s_ = 0.0;
   int samples_to_update_ = 0;
-  Stillness still_;
 };
 
 void check_positive(double value, const char* name, const char* meaning) {

@@ -1,8 +1,10 @@
 // The fused estimator's EKF proper (src/estimators/fused.cpp): the rates
 // and the rows of Gt as its state, the centripetal channel as its
 // measurement, updated linearised or, near zero rate, by moment matching over
-// Gauss-Hermite nodes. The acquisition, the stillness test and the branch
-// bookkeeping that drive it stay in fused.cpp. Private to the estimators.
+// Gauss-Hermite nodes. The branch bookkeeping that drives it is fused.cpp's;
+// the acquisition fit (rate_acquisition.hpp) and the stillness test
+// (stillness_detector.hpp) have files of their own. Private to the
+// estimators.
 #pragma once
 
 #include <Eigen/Cholesky>
