@@ -10,20 +10,23 @@ function(omega_core_module name)
 endfunction()
 
 omega_core_module(omega_units)
+omega_core_module(omega_toml)
 omega_core_module(omega_calibration)
 omega_core_module(omega_filter)
 omega_core_module(omega_sim)
 omega_core_module(omega_estimators)
 omega_core_module(omega_pipeline)
-target_link_libraries(omega_calibration PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(omega_toml PUBLIC tomlplusplus::tomlplusplus)
+target_link_libraries(omega_calibration PRIVATE omega_toml)
 target_link_libraries(omega_sim PUBLIC omega_units)
 target_link_libraries(omega_pipeline PUBLIC omega_calibration omega_filter omega_estimators omega_units)
 
 add_library(omega_core INTERFACE)
-target_link_libraries(omega_core INTERFACE omega_units omega_calibration omega_filter omega_sim
+target_link_libraries(omega_core INTERFACE omega_units omega_toml omega_calibration omega_filter omega_sim
                                            omega_estimators omega_pipeline)
 
 add_subdirectory(units)
+add_subdirectory(toml)
 add_subdirectory(calibration)
 add_subdirectory(filter)
 add_subdirectory(estimators)
@@ -32,7 +35,7 @@ add_subdirectory(pipeline)
 
 # A module whose sources have not landed yet still has to be a valid target.
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty_module.cpp "")
-foreach(module omega_units omega_calibration omega_filter omega_sim omega_estimators omega_pipeline)
+foreach(module omega_units omega_toml omega_calibration omega_filter omega_sim omega_estimators omega_pipeline)
   get_target_property(module_sources ${module} SOURCES)
   if(NOT module_sources)
     target_sources(${module} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/empty_module.cpp)

@@ -48,6 +48,7 @@ function(omega_add_python_test name label timeout)
 endfunction()
 
 add_subdirectory(units)
+add_subdirectory(toml)
 add_subdirectory(calibration)
 add_subdirectory(filter)
 add_subdirectory(estimators)

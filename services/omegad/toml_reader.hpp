@@ -2,7 +2,8 @@
 // range, every problem of a file collected with its line and column, and
 // every key nobody asked for reported as unknown, with the known key it was
 // probably meant to be. The section readers in config.cpp say what the
-// schema is; this says how a value is checked and how a mistake is worded.
+// schema is; the values themselves are read by omega/toml_schema.hpp, as the
+// calibration record's are; this says how a problem is collected and worded.
 #pragma once
 
 #include <fmt/format.h>
@@ -19,15 +20,14 @@
 #include <vector>
 
 #include "omega/names.hpp"
+#include "omega/toml_schema.hpp"
 #include "omega/types.hpp"
 #include "omegad/config.hpp"
 
 namespace omega::service {
 
-/// A node as the user wrote it: strings quoted, tables as "a table".
-std::string render(const toml::node& node);
-/// "an integer", "a string", ...: what the user gave.
-std::string_view type_name(const toml::node& node);
+using toml_schema::render;
+using toml_schema::type_name;
 
 /// Every problem found in one file, sorted by where it is.
 class Errors {
@@ -61,12 +61,13 @@ class TableReader {
                std::string_view unit) {
     const toml::node* node = find(key);
     if (node == nullptr) return;
-    const auto* value = node->as_integer();
-    if (value == nullptr || value->get() < min || value->get() > max) {
+    toml_schema::Fault fault;
+    const std::optional<std::int64_t> value = toml_schema::integer(*node, fault);
+    if (!value || *value < min || *value > max) {
       wrong(*node, key, fmt::format("an integer {}..{}{}", min, max, unit));
       return;
     }
-    out = static_cast<Int>(value->get());
+    out = static_cast<Int>(*value);
   }
 
   /// Accepts integers and floats. `min_open` excludes min itself.

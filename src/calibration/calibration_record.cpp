@@ -9,9 +9,11 @@
 #include <cmath>
 #include <cstdio>
 #include <initializer_list>
+#include <span>
 #include <sstream>
 
 #include "omega/calibration_record.hpp"
+#include "omega/toml_schema.hpp"
 #include "pose_spread.hpp"
 
 namespace omega {
@@ -217,22 +219,6 @@ void check_writable(const CalibrationRecord& rec) {
 
 // ---- Reader.
 
-std::string_view type_name(const toml::node& n) {
-  switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    case toml::node_type::date: return "a date";
-    case toml::node_type::time: return "a time";
-    case toml::node_type::date_time: return "a date-time";
-    case toml::node_type::none: break;
-  }
-  return "nothing";
-}
-
 // The value as written in TOML, shortened, and what type it is.
 std::string describe(const toml::node& n) {
   if (n.is_table()) return "a table";
@@ -240,7 +226,7 @@ std::string describe(const toml::node& n) {
   n.visit([&os](const auto& v) { os << v; });
   std::string text = os.str();
   if (text.size() > 60) text = text.substr(0, 57) + "...";
-  return text + " (" + std::string(type_name(n)) + ")";
+  return text + " (" + std::string(toml_schema::type_name(n)) + ")";
 }
 
 class Reader {
@@ -268,14 +254,11 @@ class Reader {
 
   void only_keys(const toml::table& t, const std::string& path,
                  std::initializer_list<std::string_view> keys) const {
-    for (const auto& [key, node] : t) {
-      bool known = false;
-      for (std::string_view k : keys) known = known || key.str() == k;
-      if (known) continue;
-      std::string list;
-      for (std::string_view k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
-      fail(node, join(path, key.str()), "unknown key (misspelt?)",
-           "in " + (path.empty() ? std::string("the top level") : path) + " only " + list);
+    const std::span<const std::string_view> known(keys.begin(), keys.size());
+    for (const toml_schema::UnknownKey& unknown : toml_schema::unknown_keys(t, known)) {
+      fail(*unknown.node, join(path, unknown.key), "unknown key (misspelt?)",
+           "in " + (path.empty() ? std::string("the top level") : path) + " only " +
+               toml_schema::join(known));
     }
   }
 
@@ -286,53 +269,20 @@ class Reader {
   }
 
   double number(const toml::node& n, const std::string& path, std::string_view allowed) const {
-    double v = 0.0;
-    if (const auto* f = n.as_floating_point()) {
-      v = f->get();
-    } else if (const auto* i = n.as_integer()) {
-      v = static_cast<double>(i->get());
-    } else {
-      fail(n, path, "wrong type", allowed);
-    }
-    if (!std::isfinite(v)) fail(n, path, "not a finite number", allowed);
-    return v;
+    return value(toml_schema::finite_number, n, path, allowed);
   }
-
   std::int64_t integer(const toml::node& n, const std::string& path,
                        std::string_view allowed) const {
-    const auto* i = n.as_integer();
-    if (i == nullptr) fail(n, path, "wrong type", allowed);
-    return i->get();
+    return value(toml_schema::integer, n, path, allowed);
   }
-
   std::string string(const toml::node& n, const std::string& path, std::string_view allowed) const {
-    const auto* s = n.as_string();
-    if (s == nullptr) fail(n, path, "wrong type", allowed);
-    return s->get();
+    return value(toml_schema::string, n, path, allowed);
   }
-
   Vec3 vec3(const toml::node& n, const std::string& path, std::string_view allowed) const {
-    const toml::array* a = n.as_array();
-    if (a == nullptr || a->size() != 3) {
-      fail(n, path, a == nullptr ? "wrong type" : "wrong length", allowed);
-    }
-    Vec3 v;
-    for (std::size_t k = 0; k < 3; ++k) {
-      v(static_cast<Eigen::Index>(k)) = number(*a->get(k), path + index(k), allowed);
-    }
-    return v;
+    return value(toml_schema::vec3, n, path, allowed);
   }
-
   Mat3 mat3(const toml::node& n, const std::string& path, std::string_view allowed) const {
-    const toml::array* a = n.as_array();
-    if (a == nullptr || a->size() != 3) {
-      fail(n, path, a == nullptr ? "wrong type" : "wrong number of rows", allowed);
-    }
-    Mat3 m;
-    for (std::size_t r = 0; r < 3; ++r) {
-      m.row(static_cast<Eigen::Index>(r)) = vec3(*a->get(r), path + index(r), allowed).transpose();
-    }
-    return m;
+    return value(toml_schema::mat3, n, path, allowed);
   }
 
   static std::string join(const std::string& path, std::string_view key) {
@@ -341,6 +291,16 @@ class Reader {
   static std::string index(std::size_t i) { return "[" + std::to_string(i) + "]"; }
 
  private:
+  /// The value read by toml_schema, or the first problem with it, thrown.
+  template <typename T>
+  T value(std::optional<T> (*read)(const toml::node&, toml_schema::Fault&), const toml::node& n,
+          const std::string& path, std::string_view allowed) const {
+    toml_schema::Fault fault;
+    std::optional<T> v = read(n, fault);
+    if (!v) fail(*fault.node, path + fault.index, fault.problem, allowed);
+    return std::move(*v);
+  }
+
   std::string where(const toml::node& n) const {
     return source_ + ":" + std::to_string(n.source().begin.line) + ": ";
   }

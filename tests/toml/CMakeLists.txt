@@ -1,0 +1,1 @@
+omega_add_gtest(test_toml_schema SOURCES toml_schema_test.cpp LIBS omega_toml)
