@@ -20,19 +20,6 @@ MonoNs aux_bits_ns(std::uint32_t bits) noexcept {
   return static_cast<MonoNs>(std::llround(bits * 1e9 / kAuxBusHz));
 }
 
-std::uint8_t fsync_register(std::uint8_t ext_sync) noexcept {
-  switch (ext_sync) {
-    case reg::kExtSyncTempOutL: return reg::kRegTempOutL;
-    case reg::kExtSyncGyroXoutL: return reg::kRegGyroXoutH + 1;
-    case reg::kExtSyncGyroYoutL: return reg::kRegGyroXoutH + 3;
-    case reg::kExtSyncGyroZoutL: return reg::kRegGyroXoutH + 5;
-    case reg::kExtSyncAccelXoutL: return reg::kRegAccelXoutH + 1;
-    case reg::kExtSyncAccelYoutL: return reg::kRegAccelXoutH + 3;
-    case reg::kExtSyncAccelZoutL: return reg::kRegAccelXoutH + 5;
-    default: return 0;
-  }
-}
-
 }  // namespace
 
 FakeMpu9150::FakeMpu9150(Clock& clock, ImuSignalSource* source, FakeMpu9150Options options)
@@ -132,7 +119,7 @@ void FakeMpu9150::take_sample(MonoNs t, bool last_in_batch) noexcept {
     write_sample_registers(held_sample_);
     const auto ext_sync = static_cast<std::uint8_t>(
         (regs_[reg::kRegConfig] & reg::kConfigExtSyncMask) >> reg::kConfigExtSyncShift);
-    if (const std::uint8_t r = fsync_register(ext_sync); r != 0) {
+    if (const std::uint8_t r = reg::fsync_latch_register(ext_sync); r != 0) {
       regs_[r] = static_cast<std::uint8_t>((regs_[r] & 0xFE) | (tag ? 1 : 0));
     }
   }

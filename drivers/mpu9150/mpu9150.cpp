@@ -34,21 +34,6 @@ std::int16_t le16(const std::uint8_t* p) noexcept {
   return static_cast<std::int16_t>(static_cast<std::uint16_t>((p[1] << 8) | p[0]));
 }
 
-/// The register whose bit 0 carries the FSYNC latch (RM 4.3 table).
-std::uint8_t fsync_register(FsyncChannel channel) noexcept {
-  switch (channel) {
-    case FsyncChannel::kDisabled: return 0;
-    case FsyncChannel::kTempOutL: return reg::kRegTempOutL;
-    case FsyncChannel::kGyroXoutL: return reg::kRegGyroXoutH + 1;
-    case FsyncChannel::kGyroYoutL: return reg::kRegGyroXoutH + 3;
-    case FsyncChannel::kGyroZoutL: return reg::kRegGyroXoutH + 5;
-    case FsyncChannel::kAccelXoutL: return reg::kRegAccelXoutH + 1;
-    case FsyncChannel::kAccelYoutL: return reg::kRegAccelXoutH + 3;
-    case FsyncChannel::kAccelZoutL: return reg::kRegAccelXoutH + 5;
-  }
-  return 0;
-}
-
 const char* who_am_i_hint(std::uint8_t value) noexcept {
   switch (value) {
     case reg::kWhoAmIMpu6500: return " (0x70 is an MPU-6500, which has a different register map)";
@@ -493,7 +478,9 @@ SensorReadStatus Mpu9150::read(SensorRead& out) noexcept {
 
 void Mpu9150::parse_block(std::span<std::uint8_t> block, SensorRead& out) noexcept {
   out.fsync_tag = 0;
-  if (const std::uint8_t fsync_reg = fsync_register(config_.fsync_channel); fsync_reg != 0) {
+  if (const std::uint8_t fsync_reg =
+          reg::fsync_latch_register(static_cast<std::uint8_t>(config_.fsync_channel));
+      fsync_reg != 0) {
     const std::size_t at = static_cast<std::size_t>(fsync_reg - plan_.block_first);
     if (at < block.size()) {
       out.fsync_tag = block[at] & 0x01;

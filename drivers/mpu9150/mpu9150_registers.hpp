@@ -86,6 +86,21 @@ inline constexpr std::uint8_t kExtSyncGyroZoutL = 4;
 inline constexpr std::uint8_t kExtSyncAccelXoutL = 5;
 inline constexpr std::uint8_t kExtSyncAccelYoutL = 6;
 inline constexpr std::uint8_t kExtSyncAccelZoutL = 7;
+/// The register whose bit 0 carries the FSYNC latch for an EXT_SYNC_SET code
+/// (the low byte of that output; RM 4.3 table), or 0 when FSYNC is off.
+constexpr std::uint8_t fsync_latch_register(std::uint8_t ext_sync_set) noexcept {
+  switch (ext_sync_set) {
+    case kExtSyncTempOutL: return kRegTempOutL;
+    case kExtSyncGyroXoutL: return kRegGyroXoutH + 1;
+    case kExtSyncGyroYoutL: return kRegGyroXoutH + 3;
+    case kExtSyncGyroZoutL: return kRegGyroXoutH + 5;
+    case kExtSyncAccelXoutL: return kRegAccelXoutH + 1;
+    case kExtSyncAccelYoutL: return kRegAccelXoutH + 3;
+    case kExtSyncAccelZoutL: return kRegAccelXoutH + 5;
+    default: return 0;
+  }
+}
+
 /// DLPF_CFG 0 and 7 leave the filter off and the gyro output rate at 8 kHz;
 /// 1-6 give 1 kHz (RM 4.2, 4.3 table).
 inline constexpr std::uint8_t kDlpfMaxEnabled = 6;
