@@ -2,8 +2,11 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string_view>
+#include <utility>
 
 #include "omega/names.hpp"
 #include "omega/types.hpp"
@@ -42,6 +45,32 @@ class Trigger {
   /// True when the tick also strobed both chips' FSYNC pins (gpio-out, or gpio-in wired to FSYNC).
   [[nodiscard]] virtual bool hardware_synchronous() const noexcept = 0;
   [[nodiscard]] virtual TriggerMode mode() const noexcept = 0;
+};
+
+/// A trigger that wraps another (a simulated fault, a test's probe): the
+/// wrapped one's mode and synchrony are the wrapper's, and stop() stops both.
+/// The wrapper's own waits end early once stopped() is true.
+class TriggerDecorator : public Trigger {
+ public:
+  explicit TriggerDecorator(std::unique_ptr<Trigger> inner) : inner_(std::move(inner)) {}
+  void stop() noexcept override {
+    stopped_.store(true, std::memory_order_release);
+    inner_->stop();
+  }
+  [[nodiscard]] bool hardware_synchronous() const noexcept override {
+    return inner_->hardware_synchronous();
+  }
+  [[nodiscard]] TriggerMode mode() const noexcept override { return inner_->mode(); }
+
+ protected:
+  [[nodiscard]] Trigger& inner() noexcept { return *inner_; }
+  [[nodiscard]] bool stopped() const noexcept { return stopped_.load(std::memory_order_acquire); }
+  /// For sleeps that end early when stop() is called.
+  [[nodiscard]] std::atomic<bool>& stop_flag() noexcept { return stopped_; }
+
+ private:
+  std::unique_ptr<Trigger> inner_;
+  std::atomic<bool> stopped_{false};
 };
 
 }  // namespace omega

@@ -46,7 +46,7 @@ FaultInjectingTrigger::FaultInjectingTrigger(std::unique_ptr<Trigger> inner, Clo
                                              MonoNs start_ns, MonoNs period_ns,
                                              const std::vector<SimFault>& faults,
                                              FaultTargets targets)
-    : inner_(std::move(inner)),
+    : TriggerDecorator(std::move(inner)),
       clock_(clock),
       period_ns_(period_ns),
       targets_(targets),
@@ -93,12 +93,12 @@ bool FaultInjectingTrigger::delay_next_tick() noexcept {
   const auto span = static_cast<std::uint64_t>(jitter_ns_) + 1;
   delay_ns_ = static_cast<MonoNs>(sim::splitmix64(++draws_) % span);
   const MonoNs deadline = schedule_origin_ns_ + static_cast<MonoNs>(next_index_) * period_ns_;
-  return sleep_until_unless_stopped(clock_, deadline + delay_ns_, stop_, kDefaultStopPollNs);
+  return sleep_until_unless_stopped(clock_, deadline + delay_ns_, stop_flag(), kDefaultStopPollNs);
 }
 
 WaitResult FaultInjectingTrigger::wait(Tick& tick, MonoNs timeout_ns) noexcept {
   if (!delay_next_tick()) return WaitResult::kStopped;
-  const WaitResult result = inner_->wait(tick, timeout_ns);
+  const WaitResult result = inner().wait(tick, timeout_ns);
   if (result != WaitResult::kTick) return result;
   // A tick the delay pushed past the inner trigger's lateness bound was
   // missed: this one came on time.

@@ -62,7 +62,7 @@ struct FaultTargets {
 /// inner trigger, waking past its deadline, strobes at once (or, later than
 /// its lateness bound, counts the tick missed), so the strobe and the tick's
 /// timestamp are late together, as with a trigger that jitters.
-class FaultInjectingTrigger final : public Trigger {
+class FaultInjectingTrigger final : public TriggerDecorator {
  public:
   /// Times in `faults` are after `start_ns`; period_ns is the inner trigger's.
   FaultInjectingTrigger(std::unique_ptr<Trigger> inner, Clock& clock, MonoNs start_ns,
@@ -70,14 +70,6 @@ class FaultInjectingTrigger final : public Trigger {
                         FaultTargets targets);
 
   WaitResult wait(Tick& tick, MonoNs timeout_ns) noexcept override;
-  void stop() noexcept override {
-    stop_.store(true, std::memory_order_release);
-    inner_->stop();
-  }
-  [[nodiscard]] bool hardware_synchronous() const noexcept override {
-    return inner_->hardware_synchronous();
-  }
-  [[nodiscard]] TriggerMode mode() const noexcept override { return inner_->mode(); }
 
   [[nodiscard]] std::size_t fault_count() const noexcept { return count_; }
   /// Thread-safe: a consistent-enough snapshot for STATUS (each field atomic).
@@ -99,10 +91,8 @@ class FaultInjectingTrigger final : public Trigger {
   /// of jitter_ns_; false if stopped meanwhile.
   bool delay_next_tick() noexcept;
 
-  std::unique_ptr<Trigger> inner_;
   Clock& clock_;
   MonoNs period_ns_;
-  std::atomic<bool> stop_{false};
   MonoNs jitter_ns_ = 0;  ///< 0: no jitter fault active
   /// The inner trigger's schedule, deadline k = schedule_origin_ns_ + k x
   /// period (the earliest tick seen, its delay taken off); 0: no tick yet.

@@ -53,38 +53,28 @@ double noise_bandwidth(double dlpf_hz, double sample_rate_hz) {
 /// The simulated rig's trigger fault: no ticks over [from, until), as if the
 /// strobe or the timer behind it had stopped; ticks resume afterwards (the
 /// inner trigger then reports the ones it lost as missed).
-class StallingTrigger final : public Trigger {
+class StallingTrigger final : public TriggerDecorator {
  public:
   StallingTrigger(std::unique_ptr<Trigger> inner, Clock& clock, MonoNs from, MonoNs until)
-      : inner_(std::move(inner)), clock_(clock), from_(from), until_(until) {}
+      : TriggerDecorator(std::move(inner)), clock_(clock), from_(from), until_(until) {}
 
   WaitResult wait(Tick& tick, MonoNs timeout_ns) noexcept override {
     const MonoNs now = clock_.now();
     if (now >= from_ && now < until_) {
       const MonoNs deadline = std::min(until_, now + timeout_ns);
       while (clock_.now() < deadline) {
-        if (stopped_.load(std::memory_order_acquire)) return WaitResult::kStopped;
+        if (stopped()) return WaitResult::kStopped;
         clock_.sleep_until(std::min(deadline, clock_.now() + kDefaultStopPollNs));
       }
       if (clock_.now() < until_) return WaitResult::kTimeout;
     }
-    return inner_->wait(tick, timeout_ns);
+    return inner().wait(tick, timeout_ns);
   }
-  void stop() noexcept override {
-    stopped_.store(true, std::memory_order_release);
-    inner_->stop();
-  }
-  [[nodiscard]] bool hardware_synchronous() const noexcept override {
-    return inner_->hardware_synchronous();
-  }
-  [[nodiscard]] TriggerMode mode() const noexcept override { return inner_->mode(); }
 
  private:
-  std::unique_ptr<Trigger> inner_;
   Clock& clock_;
   MonoNs from_;
   MonoNs until_;
-  std::atomic<bool> stopped_{false};
 };
 
 }  // namespace

@@ -73,36 +73,44 @@ std::optional<bool> boolean(const toml::node& node, Fault& fault) {
   return refuse<bool>(node, fault, "wrong type");
 }
 
-std::optional<Vec3> vec3(const toml::node& node, Fault& fault) {
+namespace {
+
+/// An array of exactly three elements, each read by `element` into out(k);
+/// a refused element's index is prepended to the fault's.
+template <typename Out, typename Element>
+std::optional<Out> three(const toml::node& node, Fault& fault, std::string_view length_problem,
+                         Element element) {
   const toml::array* array = node.as_array();
-  if (array == nullptr) return refuse<Vec3>(node, fault, "wrong type");
-  if (array->size() != 3) return refuse<Vec3>(node, fault, "wrong length");
-  Vec3 v;
+  if (array == nullptr) return refuse<Out>(node, fault, "wrong type");
+  if (array->size() != 3) return refuse<Out>(node, fault, length_problem);
+  Out out;
   for (std::size_t k = 0; k < 3; ++k) {
-    const std::optional<double> x = finite_number(*array->get(k), fault);
-    if (!x) {
+    if (!element(*array->get(k), out, static_cast<Eigen::Index>(k))) {
       fault.index = "[" + std::to_string(k) + "]" + fault.index;
       return std::nullopt;
     }
-    v(static_cast<Eigen::Index>(k)) = *x;
   }
-  return v;
+  return out;
+}
+
+}  // namespace
+
+std::optional<Vec3> vec3(const toml::node& node, Fault& fault) {
+  return three<Vec3>(node, fault, "wrong length",
+                     [&fault](const toml::node& item, Vec3& out, Eigen::Index k) {
+                       const std::optional<double> x = finite_number(item, fault);
+                       if (x) out(k) = *x;
+                       return x.has_value();
+                     });
 }
 
 std::optional<Mat3> mat3(const toml::node& node, Fault& fault) {
-  const toml::array* array = node.as_array();
-  if (array == nullptr) return refuse<Mat3>(node, fault, "wrong type");
-  if (array->size() != 3) return refuse<Mat3>(node, fault, "wrong number of rows");
-  Mat3 m;
-  for (std::size_t r = 0; r < 3; ++r) {
-    const std::optional<Vec3> row = vec3(*array->get(r), fault);
-    if (!row) {
-      fault.index = "[" + std::to_string(r) + "]" + fault.index;
-      return std::nullopt;
-    }
-    m.row(static_cast<Eigen::Index>(r)) = row->transpose();
-  }
-  return m;
+  return three<Mat3>(node, fault, "wrong number of rows",
+                     [&fault](const toml::node& item, Mat3& out, Eigen::Index r) {
+                       const std::optional<Vec3> row = vec3(item, fault);
+                       if (row) out.row(r) = row->transpose();
+                       return row.has_value();
+                     });
 }
 
 std::vector<UnknownKey> unknown_keys(const toml::table& table,
