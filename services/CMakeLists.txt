@@ -40,7 +40,8 @@ target_link_libraries(omegad PRIVATE omega_service CLI11::CLI11 omega_warnings)
 add_library(omegactl_commands STATIC
   omegactl/atomic_file.cpp omegactl/calibrate.cpp omegactl/calibrate_fit.cpp
   omegactl/calibrate_guided.cpp omegactl/connection.cpp omegactl/plot.cpp omegactl/record.cpp
-  omegactl/replay.cpp omegactl/simulate.cpp omegactl/stillness.cpp omegactl/view.cpp)
+  omegactl/replay.cpp omegactl/simulate.cpp omegactl/stillness.cpp omegactl/subcommand.cpp
+  omegactl/view.cpp)
 target_include_directories(omegactl_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(omegactl_commands
   PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt omega_core omega_protocol omega_published

@@ -80,11 +80,11 @@ int command_calibrate_solve(const SolveOptions& options) {
 
 // --- command line ------------------------------------------------------------
 
-CalibrateCommand::CalibrateCommand(CLI::App& app) {
-  command_ = app.add_subcommand(
-      "calibrate", "Calibrate the sensors: guided against omegad, or solve a pose table offline");
-  command_->require_subcommand(1);
-  solve_ = command_->add_subcommand(
+CalibrateCommand::CalibrateCommand(CLI::App& app)
+    : Subcommand(app, "calibrate",
+                 "Calibrate the sensors: guided against omegad, or solve a pose table offline") {
+  command().require_subcommand(1);
+  solve_ = command().add_subcommand(
       "solve", "Fit a calibration from a CSV of pose averages (ref_x..meas_z, in g)");
   solve_->add_option("-m,--method", solve_method_, "six, plane or relative")
       ->required()
@@ -119,7 +119,7 @@ CalibrateCommand::CalibrateCommand(CLI::App& app) {
       "Guided: six-position accelerometer calibration of both sensors (each axis up, then down)",
       "Guided: the article's five-angle in-plane calibration (arm at 45, 30, 0, -30, -45 deg)"};
   for (std::size_t i = 0; i < guided_.size(); ++i) {
-    CLI::App* g = command_->add_subcommand(kNames[i], kHelp[i]);
+    CLI::App* g = command().add_subcommand(kNames[i], kHelp[i]);
     g->add_option("-n,--samples", guided_options_.samples, "Pairs averaged per pose (default 500)")
         ->check(CLI::Range(20, 1000000));
     g->add_option("-o,--output", guided_options_.output,
@@ -133,10 +133,6 @@ CalibrateCommand::CalibrateCommand(CLI::App& app) {
     }
     guided_[i] = g;
   }
-}
-
-bool CalibrateCommand::selected() const {
-  return command_->parsed();
 }
 
 int CalibrateCommand::run(const std::string& socket) {

@@ -20,10 +20,7 @@
 #include "omega/calibration.hpp"
 #include "omega/calibration_record.hpp"
 #include "omega/types.hpp"
-
-namespace CLI {
-class App;
-}
+#include "subcommand.hpp"
 
 namespace omega::ctl {
 
@@ -191,17 +188,13 @@ int command_calibrate_guided(const std::string& socket, const GuidedOptions& opt
 
 /// `omegactl calibrate ...` on the command line: registers its subcommands
 /// and options on construction; run() after parsing.
-class CalibrateCommand {
+class CalibrateCommand final : public Subcommand {
  public:
   explicit CalibrateCommand(CLI::App& app);
-  CalibrateCommand(const CalibrateCommand&) = delete;
-  CalibrateCommand& operator=(const CalibrateCommand&) = delete;
-  [[nodiscard]] bool selected() const;
   /// Exit status: 0 done, 1 error, 2 the fit must be redone (nothing written).
-  int run(const std::string& socket);
+  int run(const std::string& socket) override;
 
  private:
-  CLI::App* command_ = nullptr;
   CLI::App* solve_ = nullptr;
   std::array<CLI::App*, 3> guided_{};  ///< relative, six, plane
   std::string solve_method_;

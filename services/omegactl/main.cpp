@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdio>
 #include <deque>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -250,11 +251,10 @@ int main(int argc, char** argv) {
     if (*watch) return command_watch(socket, watch_options);
     if (*version) return command_version(socket);
     if (*reload) return command_reload(socket);
-    if (record.selected()) return record.run(socket);
-    if (replay.selected()) return replay.run();
-    if (simulate.selected()) return simulate.run();
-    if (calibrate.selected()) return calibrate.run(socket);
-    if (plot.selected()) return plot.run();
+    for (omega::ctl::Subcommand* command : std::initializer_list<omega::ctl::Subcommand*>{
+             &calibrate, &plot, &record, &replay, &simulate}) {
+      if (command->selected()) return command->run(socket);
+    }
   } catch (const std::exception& error) {
     std::fprintf(stderr, "omegactl: %s\n", error.what());
     return 1;

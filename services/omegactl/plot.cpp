@@ -32,19 +32,15 @@ std::string plot_interpreter() {
   return "python3";
 }
 
-PlotCommand::PlotCommand(CLI::App& app) {
-  command_ = app.add_subcommand(
-      "plot", "Plot omega over time from an estimates CSV (omegactl replay -o) to SVG or PNG");
-  command_->add_option("file", file_, "Estimates CSV: columns as docs/recording.md")->required();
-  command_->add_option("-o,--output", output_, "OUT.svg or OUT.png")->required();
-  command_->add_option("--title", title_, "Title (default: the file's name)");
+PlotCommand::PlotCommand(CLI::App& app)
+    : Subcommand(app, "plot",
+                 "Plot omega over time from an estimates CSV (omegactl replay -o) to SVG or PNG") {
+  command().add_option("file", file_, "Estimates CSV: columns as docs/recording.md")->required();
+  command().add_option("-o,--output", output_, "OUT.svg or OUT.png")->required();
+  command().add_option("--title", title_, "Title (default: the file's name)");
 }
 
-bool PlotCommand::selected() const {
-  return command_->parsed();
-}
-
-int PlotCommand::run() {
+int PlotCommand::run(const std::string& /*socket*/) {
   const std::string extension = std::filesystem::path(output_).extension().string();
   if (extension != ".svg" && extension != ".png") {
     std::fprintf(stderr, "omegactl plot: %s: the output must end in .svg or .png\n",

@@ -5,9 +5,7 @@
 #include <string>
 #include <vector>
 
-namespace CLI {
-class App;
-}
+#include "subcommand.hpp"
 
 namespace omega::ctl {
 
@@ -20,18 +18,14 @@ std::vector<std::string> plot_script_candidates(const std::string& executable_di
 /// (python3-matplotlib installs for Debian's python), else python3 on PATH.
 std::string plot_interpreter();
 
-class PlotCommand {
+class PlotCommand final : public Subcommand {
  public:
   explicit PlotCommand(CLI::App& app);
-  PlotCommand(const PlotCommand&) = delete;
-  PlotCommand& operator=(const PlotCommand&) = delete;
-  [[nodiscard]] bool selected() const;
   /// Exit status: 0 written; else the script's status (2 bad input, 3
   /// matplotlib missing) or 1.
-  int run();
+  int run(const std::string& socket) override;
 
  private:
-  CLI::App* command_ = nullptr;
   std::string file_;
   std::string output_;
   std::string title_;

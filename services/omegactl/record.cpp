@@ -143,24 +143,21 @@ recording::RecordedPair pair_from(const protocol::Omega& m,
 }  // namespace
 
 RecordCommand::RecordCommand(CLI::App& app)
-    : command_(app.add_subcommand(
-          "record", "Record the raw pairs of a running omegad, for omegactl replay")) {
-  command_->add_option("FILE", file_, "The recording to write (CSV, docs/recording.md)")
+    : Subcommand(app, "record", "Record the raw pairs of a running omegad, for omegactl replay") {
+  command()
+      .add_option("FILE", file_, "The recording to write (CSV, docs/recording.md)")
       ->required();
-  command_->add_option("--seconds", seconds_, "Stop after this many seconds (default: Ctrl-C)")
+  command()
+      .add_option("--seconds", seconds_, "Stop after this many seconds (default: Ctrl-C)")
       ->check(CLI::PositiveNumber);
-  command_->add_option("-c,--config", config_,
+  command().add_option("-c,--config", config_,
                        "Not needed: the settings come from the daemon (accepted, and ignored "
                        "with a note)");
-  command_
-      ->add_option("--ref", reference_,
-                   "ref_omega column: none, or gyro1 (sensor 1's gyro about the sign axis)")
+  command()
+      .add_option("--ref", reference_,
+                  "ref_omega column: none, or gyro1 (sensor 1's gyro about the sign axis)")
       ->check(CLI::IsMember({"none", "gyro1"}));
-  command_->add_flag("--force", force_, "Overwrite FILE if it exists");
-}
-
-bool RecordCommand::selected() const {
-  return command_->parsed();
+  command().add_flag("--force", force_, "Overwrite FILE if it exists");
 }
 
 int RecordCommand::run(const std::string& socket) {

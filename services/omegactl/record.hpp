@@ -6,20 +6,16 @@
 
 #include <string>
 
-namespace CLI {
-class App;
-}
+#include "subcommand.hpp"
 
 namespace omega::ctl {
 
-class RecordCommand {
+class RecordCommand final : public Subcommand {
  public:
   explicit RecordCommand(CLI::App& app);
-  [[nodiscard]] bool selected() const;
-  int run(const std::string& socket);
+  int run(const std::string& socket) override;
 
  private:
-  CLI::App* command_;
   std::string file_;
   double seconds_ = 0.0;  ///< 0: until Ctrl-C
   std::string config_;    ///< --config, no longer read

@@ -14,30 +14,28 @@
 namespace omega::ctl {
 
 ReplayCommand::ReplayCommand(CLI::App& app)
-    : command_(app.add_subcommand(
-          "replay", "Run a recording through the daemon's pipeline offline; estimates as CSV")) {
-  command_->add_option("FILE", file_, "A recording (omegactl record or simulate)")->required();
-  command_->add_option("-o,--output", output_,
+    : Subcommand(app, "replay",
+                 "Run a recording through the daemon's pipeline offline; estimates as CSV") {
+  command().add_option("FILE", file_, "A recording (omegactl record or simulate)")->required();
+  command().add_option("-o,--output", output_,
                        "Write the estimates here as CSV, columns named as the OMEGA fields");
-  command_->add_flag("--json", json_, "Print the summary as one JSON object, for scripts");
-  command_->add_flag("--smooth", smooth_,
+  command().add_flag("--json", json_, "Print the summary as one JSON object, for scripts");
+  command().add_flag("--smooth", smooth_,
                      "Add a forward-backward smoothed fused estimate (omega_smooth, "
                      "sigma_smooth); holds the whole recording in memory");
-  command_->add_option("--filter-order", filter_order_, "Bessel order (default: the recording's)")
+  command()
+      .add_option("--filter-order", filter_order_, "Bessel order (default: the recording's)")
       ->check(CLI::Range(1, 8));
-  command_->add_option("--cutoff", cutoff_hz_, "Bessel cut-off in Hz (default: the recording's)")
+  command()
+      .add_option("--cutoff", cutoff_hz_, "Bessel cut-off in Hz (default: the recording's)")
       ->check(CLI::PositiveNumber);
-  command_
-      ->add_option("--estimator", estimator_,
-                   "fused, centripetal or tangential (default: the recording's)")
+  command()
+      .add_option("--estimator", estimator_,
+                  "fused, centripetal or tangential (default: the recording's)")
       ->check(CLI::IsMember({"fused", "centripetal", "tangential"}));
 }
 
-bool ReplayCommand::selected() const {
-  return command_->parsed();
-}
-
-int ReplayCommand::run() {
+int ReplayCommand::run(const std::string& /*socket*/) {
   recording::RecordingReader reader(file_);
   recording::ReplayOverrides overrides;
   overrides.filter_order = filter_order_;

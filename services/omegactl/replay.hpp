@@ -6,20 +6,16 @@
 #include <optional>
 #include <string>
 
-namespace CLI {
-class App;
-}
+#include "subcommand.hpp"
 
 namespace omega::ctl {
 
-class ReplayCommand {
+class ReplayCommand final : public Subcommand {
  public:
   explicit ReplayCommand(CLI::App& app);
-  [[nodiscard]] bool selected() const;
-  int run();
+  int run(const std::string& socket) override;
 
  private:
-  CLI::App* command_;
   std::string file_;
   std::string output_;
   bool json_ = false;

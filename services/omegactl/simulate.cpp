@@ -8,32 +8,31 @@
 namespace omega::ctl {
 
 SimulateCommand::SimulateCommand(CLI::App& app)
-    : command_(app.add_subcommand(
-          "simulate", "Write a recording of the simulated article pendulum, with its truth")) {
-  command_->add_option("FILE", file_, "The recording to write")->required();
-  command_->add_option("--seconds", options_.seconds, "Seconds after the release")
+    : Subcommand(app, "simulate",
+                 "Write a recording of the simulated article pendulum, with its truth") {
+  command().add_option("FILE", file_, "The recording to write")->required();
+  command()
+      .add_option("--seconds", options_.seconds, "Seconds after the release")
       ->required()
       ->check(CLI::Range(0.001, 86400.0));
-  command_->add_option("--rate", options_.rate_hz, "Pairs per second (default 1000)")
+  command()
+      .add_option("--rate", options_.rate_hz, "Pairs per second (default 1000)")
       ->check(CLI::Range(1.0, 10000.0));
-  command_->add_option("--baseline", options_.baseline_m,
+  command().add_option("--baseline", options_.baseline_m,
                        "D, sensor 2's distance inboard of sensor 1 in m (default 0.533)");
-  command_->add_option("--release", options_.release_deg, "Release angle in deg (default 30)");
-  command_->add_option("--seed", options_.seed, "Error and noise draw (default 1)");
-  command_->add_option("--damping", options_.damping_per_s, "Energy decay rate in 1/s (default 0)")
+  command().add_option("--release", options_.release_deg, "Release angle in deg (default 30)");
+  command().add_option("--seed", options_.seed, "Error and noise draw (default 1)");
+  command()
+      .add_option("--damping", options_.damping_per_s, "Energy decay rate in 1/s (default 0)")
       ->check(CLI::NonNegativeNumber);
-  command_
-      ->add_option("--hold", options_.hold_s, "Seconds held at the release angle first (default 1)")
+  command()
+      .add_option("--hold", options_.hold_s, "Seconds held at the release angle first (default 1)")
       ->check(CLI::NonNegativeNumber);
-  command_->add_flag("--no-errors", no_errors_, "Perfect sensors: no calibration errors, no noise");
-  command_->add_flag("--force", force_, "Overwrite FILE if it exists");
+  command().add_flag("--no-errors", no_errors_, "Perfect sensors: no calibration errors, no noise");
+  command().add_flag("--force", force_, "Overwrite FILE if it exists");
 }
 
-bool SimulateCommand::selected() const {
-  return command_->parsed();
-}
-
-int SimulateCommand::run() {
+int SimulateCommand::run(const std::string& /*socket*/) {
   options_.with_errors = !no_errors_;
   const sim::PairGenerator generator = recording::make_simulation(options_);
   recording::RecordingHeader header = recording::simulation_header(options_, generator);

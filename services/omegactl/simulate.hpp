@@ -5,21 +5,16 @@
 #include <string>
 
 #include "recording/simulate.hpp"
-
-namespace CLI {
-class App;
-}
+#include "subcommand.hpp"
 
 namespace omega::ctl {
 
-class SimulateCommand {
+class SimulateCommand final : public Subcommand {
  public:
   explicit SimulateCommand(CLI::App& app);
-  [[nodiscard]] bool selected() const;
-  int run();
+  int run(const std::string& socket) override;
 
  private:
-  CLI::App* command_;
   std::string file_;
   recording::SimulateOptions options_;
   bool no_errors_ = false;
