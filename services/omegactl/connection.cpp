@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "posix/unix_address.hpp"
+
 namespace omega::ctl {
 
 std::string default_socket_path() {
@@ -48,18 +50,16 @@ std::string describe_connect_error(const std::string& path, int error_number) {
 }
 
 Connection::Connection(const std::string& path) : path_(path) {
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  if (path.size() >= sizeof(address.sun_path)) {
+  const std::optional<sockaddr_un> address = unix_address(path);
+  if (!address) {
     throw ConnectError(
         fmt::format("cannot connect to {}: the path is longer than a Unix socket "
                     "address allows ({} characters)",
-                    path, sizeof(address.sun_path) - 1));
+                    path, kMaxUnixSocketPath));
   }
-  std::memcpy(address.sun_path, path.c_str(), path.size() + 1);
   fd_.reset(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
   if (!fd_) throw ConnectError(fmt::format("socket(): {}", std::strerror(errno)));
-  if (connect(fd_.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
+  if (connect(fd_.get(), reinterpret_cast<const sockaddr*>(&*address), sizeof *address) != 0) {
     throw ConnectError(describe_connect_error(path, errno));
   }
 }

@@ -12,7 +12,10 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <utility>
+
+#include "posix/unix_address.hpp"
 
 namespace omega::service {
 namespace {
@@ -20,16 +23,14 @@ namespace {
 constexpr int kBacklog = 128;
 
 sockaddr_un address_of(const std::string& path) {
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  if (path.size() >= sizeof(address.sun_path)) {
+  const std::optional<sockaddr_un> address = unix_address(path);
+  if (!address) {
     throw SocketError(
         fmt::format("socket path {} is {} characters long; a Unix socket path has at "
                     "most {}: choose a shorter server.socket or --socket",
-                    path, path.size(), sizeof(address.sun_path) - 1));
+                    path, path.size(), kMaxUnixSocketPath));
   }
-  std::memcpy(address.sun_path, path.c_str(), path.size() + 1);
-  return address;
+  return *address;
 }
 
 /// What is at `path` before we bind: nothing, a dead socket, or a live server.
