@@ -29,6 +29,9 @@ enum EstimateFlag : std::uint32_t {
   /// the consistency window (a wrong branch, a knock, a calibration that no
   /// longer fits); the estimator has restarted its acquisition.
   kEstInconsistent = 1u << 7,
+  /// fused: the sign was settled by the gyros (FusedConfig::sign_from_gyro),
+  /// not by the accelerometers' own evidence.
+  kEstSignFromGyro = 1u << 8,
 };
 
 struct Estimate {

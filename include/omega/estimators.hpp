@@ -135,6 +135,11 @@ struct EstimatorInput {
   /// Rate about the baseline from an independent instrument (the gyros).
   /// Used to flag (and optionally remove) the cross terms; never reported.
   std::optional<double> omega_parallel_radps;
+  /// The gyros' rate about the frame's e2 axis (the fixed axis of
+  /// kFixedAxis), rad/s: an instrument independent of the accelerometers,
+  /// the fused estimator's witness of the sign (FusedConfig::sign_from_gyro).
+  /// Empty while a gyro is saturated.
+  std::optional<double> gyro_rate_e2_radps;
   /// The accelerometers' measured noise over AccelErrorModel's figure (the
   /// pipeline measures it); the fused estimator uses max(1, this): a board
   /// noisier than its datasheet widens every noise variance, a quieter one
@@ -300,6 +305,19 @@ struct FusedConfig {
   /// While alpha is not measured (saturated input, missed ticks) it is held
   /// or interpolated; this 1-sigma jerk says how fast it may really change.
   double coast_jerk_sigma_radps3 = 50.0;
+  /// The gyros as a witness of the sign (kFixedAxis). The accelerometers
+  /// give |omega| at once but its sign only once alpha has carried the
+  /// hypotheses apart, which a steady spin never does. Where the gyros' rate
+  /// about the axis exceeds twice gyro_bias_bound_radps, no bias within the
+  /// bound can have flipped it: the hypotheses of the other sign are dropped
+  /// (the estimate is then flagged kEstSignFromGyro), and a filter that
+  /// holds the other sign is inconsistent and restarts. Off, the estimate
+  /// depends on the accelerometers alone, as the article's method does.
+  bool sign_from_gyro = false;
+  /// The largest bias the gyros' rate may carry: the MPU-9150's initial
+  /// zero-rate output tolerance is +-20 deg/s (product specification
+  /// PS-MPU-9150A-00 6.1), less after a still-gyro-bias calibration.
+  double gyro_bias_bound_radps = 20.0 * kDegToRad;
 };
 
 class FusedEstimator {

@@ -159,11 +159,13 @@ class FusedCore final : public FusedEstimator::Impl {
           break;
         case Phase::kBranches:
           follow_branches(y, a1_frame, dt, omega_parallel, verdict, update_due);
+          if (phase_ == Phase::kBranches) settle_sign_by_gyro(witness_sign(input));
           break;
         case Phase::kTrack: {
           const Step step =
               advance(ekf_, y, a1_frame, dt, omega_parallel, verdict == Verdict::kRest, update_due);
           if (step.updated) inconsistent = monitor_.add(step.innovation.nis);
+          inconsistent = inconsistent || contradicts_gyro(input);
           break;
         }
       }
@@ -351,6 +353,53 @@ class FusedCore final : public FusedEstimator::Impl {
     }
   }
 
+  /// +1 or -1 when the gyros' rate about the axis is beyond any bias the
+  /// bound allows (FusedConfig::sign_from_gyro), else 0. kFixedAxis only:
+  /// kGeneral's direction is found by its acquisition fit.
+  int witness_sign(const EstimatorInput& input) const {
+    if (R != 1 || !config_.sign_from_gyro || !input.gyro_rate_e2_radps) return 0;
+    const double rate = *input.gyro_rate_e2_radps;
+    if (!(std::abs(rate) > kWitnessBounds * config_.gyro_bias_bound_radps)) return 0;
+    return rate > 0.0 ? 1 : -1;
+  }
+
+  /// The gyros have settled the sign: the hypotheses of the other sign go,
+  /// and those left (magnitudes of the one sign) become one filter whose
+  /// Gaussian covers them all.
+  void settle_sign_by_gyro(int sign) {
+    if (sign == 0 || branch_count_ == 0) return;
+    int kept = 0;
+    for (int b = 0; b < branch_count_; ++b) {
+      if (sign * branches_[b].ekf.rates()(0) < 0.0) continue;
+      if (kept != b) branches_[kept] = branches_[b];
+      ++kept;
+    }
+    if (kept == 0) return;  // every hypothesis against the gyros: leave it to the data
+    branch_count_ = kept;
+    double total = std::exp(branches_[0].log_weight);
+    for (int b = 1; b < branch_count_; ++b) {
+      const double w = std::exp(branches_[b].log_weight);
+      branches_[0].ekf.merge(branches_[b].ekf, total / (total + w));
+      total += w;
+    }
+    ekf_ = branches_[0].ekf;
+    branch_count_ = 0;
+    begin_tracking();
+    sign_from_gyro_ = true;
+  }
+
+  /// A filter whose rate is further from the gyros' than their bias bound
+  /// and scale tolerance allow, beyond its own 3 sigma, has lost the motion
+  /// (a wrong branch, a spin whose rotating gravity the error states took
+  /// for a swing), whatever its innovations say.
+  bool contradicts_gyro(const EstimatorInput& input) const {
+    if (R != 1 || !config_.sign_from_gyro || !input.gyro_rate_e2_radps) return false;
+    const double gyro = *input.gyro_rate_e2_radps;
+    const double gap = std::abs(ekf_.rates()(0) - gyro);
+    return gap > config_.gyro_bias_bound_radps + kGyroScaleTolerance * std::abs(gyro) +
+                     kContradictionSigmas * std::sqrt(ekf_.rate_cov()(0, 0));
+  }
+
   void begin_tracking() {
     phase_ = Phase::kTrack;
     monitor_.reset();
@@ -365,6 +414,7 @@ class FusedCore final : public FusedEstimator::Impl {
     branch_count_ = 0;
     monitor_.reset();
     acq_fresh_ = true;
+    sign_from_gyro_ = false;
   }
 
   struct Step {
@@ -509,6 +559,7 @@ class FusedCore final : public FusedEstimator::Impl {
       if (est.sigma > config_.converged_sigma_radps || !monitor_.proven()) {
         est.flags |= kEstNotConverged;
       }
+      if (sign_from_gyro_) est.flags |= kEstSignFromGyro;
     }
     if (input.omega_parallel_radps &&
         std::abs(*input.omega_parallel_radps) * est.omega_perp.norm() >
@@ -533,6 +584,13 @@ class FusedCore final : public FusedEstimator::Impl {
   static constexpr double kBranchOdds = 1e6;
   /// The consistency monitor's window (consistency_monitor.hpp).
   static constexpr double kConsistencyWindowS = 1.0;
+  /// The gyros settle the sign where their rate is this many bias bounds
+  /// from zero.
+  static constexpr double kWitnessBounds = 2.0;
+  /// The gyros' sensitivity tolerance (PS-MPU-9150A-00 6.1: +-3 %), and how
+  /// many of its own sigmas a filter may stand beyond what the gyros allow.
+  static constexpr double kGyroScaleTolerance = 0.03;
+  static constexpr double kContradictionSigmas = 3.0;
 
   struct Branch {
     Ekf ekf;
@@ -550,7 +608,8 @@ class FusedCore final : public FusedEstimator::Impl {
   int branch_count_ = 0;
   ConsistencyMonitor monitor_;
   StillnessDetector still_;
-  double noise_scale2_ = 1.0;  ///< measured / modelled noise variance, >= 1
+  bool sign_from_gyro_ = false;  ///< this filter's sign came from the gyros
+  double noise_scale2_ = 1.0;    ///< measured / modelled noise variance, >= 1
   Vec3 y_previous_ = Vec3::Zero();
   Vec3 a1_previous_ = Vec3::Zero();
   bool has_previous_ = false;
@@ -584,6 +643,8 @@ FusedEstimator::FusedEstimator(const EstimatorContext& context, const FusedConfi
   }
   check_positive(config.coast_jerk_sigma_radps3, "coast_jerk_sigma_radps3",
                  "rad/s^3; how fast alpha may change while it is not measured");
+  check_positive(config.gyro_bias_bound_radps, "gyro_bias_bound_radps",
+                 "rad/s; the largest bias the gyros' rate may carry, e.g. 0.35 (20 deg/s)");
   if (!(config.rate_model_noise >= 0.0) || !std::isfinite(config.rate_model_noise)) {
     throw std::invalid_argument(
         "fused estimator: rate_model_noise = " + std::to_string(config.rate_model_noise) +

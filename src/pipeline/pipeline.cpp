@@ -323,8 +323,9 @@ PipelineOutput Pipeline::process(const SamplePair& pair) noexcept {
   input.saturated = accel_saturated;
   input.accel_noise_scale = noise_meter_.scale();
   if (!gyro_saturated) {
-    input.omega_parallel_radps =
-        0.5 * (out.gyro_radps[0] + out.gyro_radps[1]).dot(context_.frame.d_hat);
+    const Vec3 gyro = 0.5 * (out.gyro_radps[0] + out.gyro_radps[1]);
+    input.omega_parallel_radps = gyro.dot(context_.frame.d_hat);
+    input.gyro_rate_e2_radps = gyro.dot(context_.frame.e2);
   }
   out.centripetal = centripetal_.update(input);
   out.tangential = tangential_.update(input);

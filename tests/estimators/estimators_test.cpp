@@ -197,6 +197,50 @@ TEST(Fused, ConvergesToTheTruthOnANoiseFreeSwing) {
   EXPECT_LT(std::sqrt(late_sq / late), 2e-4);
 }
 
+// The gyros as the sign's witness, fed the true rate: a swing started at
+// its fastest is settled by them at once. Fed the opposite of the truth (a
+// gyro mounted the other way up), they cannot make a wrong sign converged:
+// the accelerometers' own evidence keeps finding the filter inconsistent.
+TEST(Fused, TheGyrosSettleTheSignAndCannotImposeAWrongOne) {
+  const sim::PendulumMotion motion(sim::article_pendulum(45.0));
+  const sim::Rig rig = sim::article_rig(0.833);
+  const EstimatorContext ctx = context_for(rig.baseline(), 1000.0);
+  FusedConfig config;
+  config.sign_from_gyro = true;
+  for (const double gyro_sign : {1.0, -1.0}) {
+    FusedEstimator est(ctx, config);
+    long converged = 0;
+    long converged_wrong = 0;
+    long settled = 0;
+    long inconsistent = 0;
+    double first_tracking_s = -1.0;
+    // From 2 s after the release, near the bottom of a swing: |omega| is at
+    // its largest (about 100 deg/s), far beyond twice the 20 deg/s bound.
+    run(motion, rig, 1000.0, 2.0, 8.0, [&](Sample s) {
+      const double truth = true_signed_rate(s.truth, ctx.frame);
+      s.input.gyro_rate_e2_radps = gyro_sign * s.truth.state.omega.dot(ctx.frame.e2);
+      const Estimate e = est.update(s.input);
+      if ((e.flags & kEstInconsistent) != 0) ++inconsistent;
+      if (est.tracking() && first_tracking_s < 0.0) first_tracking_s = s.t - 2.0;
+      if ((e.flags & kEstNotConverged) != 0) return;
+      ++converged;
+      if ((e.flags & kEstSignFromGyro) != 0) ++settled;
+      if (std::abs(e.omega - truth) > 5.0 * e.sigma + 0.02) ++converged_wrong;
+    });
+    SCOPED_TRACE(::testing::Message() << "gyro sign " << gyro_sign);
+    EXPECT_EQ(converged_wrong, 0);
+    if (gyro_sign > 0.0) {
+      EXPECT_GT(converged, 6000);
+      EXPECT_EQ(settled, converged);
+      EXPECT_GE(first_tracking_s, 0.0);
+      EXPECT_LT(first_tracking_s, 0.2);
+      EXPECT_EQ(inconsistent, 0);
+    } else {
+      EXPECT_GT(inconsistent, 0);
+    }
+  }
+}
+
 TEST(Fused, RemovesAConstantDifferentialBiasThatTheTangentialIntegrates) {
   const sim::PendulumMotion motion(sim::article_pendulum(30.0));
   const sim::Rig rig = sim::article_rig(0.533);

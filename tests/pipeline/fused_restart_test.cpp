@@ -28,6 +28,7 @@ struct RestartRun {
   long converged_with_unknown_sign = 0;
   long sign_unknown = 0;
   long inconsistent = 0;
+  long sign_from_gyro = 0;  ///< converged samples whose sign the gyros settled
   double first_converged_s = -1.0;
   double sum_sq = 0.0;  ///< squared error of the converged samples
   long within_2sigma = 0;
@@ -41,7 +42,8 @@ constexpr double kTwoDegPerS = 2.0 * kDegToRad;
 RestartRun run_from(const std::shared_ptr<const sim::MotionProfile>& motion,
                     const sim::ErrorSigmas& sigmas, double rate_hz, std::uint64_t start,
                     std::uint64_t count, std::uint64_t seed,
-                    const CalibrationResiduals& told = CalibrationResiduals{}) {
+                    const CalibrationResiduals& told = CalibrationResiduals{},
+                    bool sign_from_gyro = false) {
   sim::PairGeneratorConfig gen_config;
   gen_config.sample_rate_hz = rate_hz;
   gen_config.noise_seed = seed;
@@ -49,6 +51,7 @@ RestartRun run_from(const std::shared_ptr<const sim::MotionProfile>& motion,
                                gen_config);
   PipelineConfig config = testing::config_for(gen);
   set_residuals(config.estimators.accel_errors, told);
+  config.estimators.fused.sign_from_gyro = sign_from_gyro;
   Pipeline p(config);
   BesselFilter reference(
       design_bessel_lowpass(p.config().filter_order, p.config().filter_cutoff_hz, rate_hz));
@@ -62,6 +65,7 @@ RestartRun run_from(const std::shared_ptr<const sim::MotionProfile>& motion,
     if ((e.flags & kEstInconsistent) != 0) ++run.inconsistent;
     if ((e.flags & kEstNotConverged) != 0) continue;
     if ((e.flags & kEstSignUnknown) != 0) ++run.converged_with_unknown_sign;
+    if ((e.flags & kEstSignFromGyro) != 0) ++run.sign_from_gyro;
     if (run.first_converged_s < 0.0) {
       run.first_converged_s = static_cast<double>(k - start) / rate_hz;
     }
@@ -190,6 +194,88 @@ TEST(FusedRestart, ASteadySpinKeepsItsSignUnknown) {
                 0.1 * std::abs(params.rate_radps));
     EXPECT_GT(covering, unknown * 95 / 100);
   }
+}
+
+// With the gyros as the sign's witness (FusedConfig::sign_from_gyro), a
+// steady spin beyond twice the gyros' bias bound (20 deg/s by default) is
+// told apart at once: converged with the right sign once the consistency
+// window has passed, and flagged as settled by the gyros. A slower spin,
+// which a gyro bias within the bound could have flipped, is not settled by
+// them; they still restart a filter that strays further from their rate
+// than the bound allows (this rig's 30 deg/s spin needs that once).
+TEST(FusedRestart, TheGyrosSettleTheSignOfASpinFasterThanTheirBiasBound) {
+  for (const double spin_dps : {60.0, -60.0, 30.0}) {
+    sim::ConstantSpinParams params;
+    params.axis = Vec3::UnitY();
+    params.rate_radps = spin_dps * kDegToRad;
+    const auto spin = std::make_shared<sim::ConstantSpin>(params);
+    sim::PairGeneratorConfig gen_config;
+    gen_config.sample_rate_hz = 400.0;
+    const sim::PairGenerator gen(
+        spin, sim::article_rig(0.533),
+        sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), 5), gen_config);
+    PipelineConfig config = testing::config_for(gen);
+    config.estimators.fused.sign_from_gyro = true;
+    Pipeline p(config);
+    long converged = 0;
+    long wrong = 0;
+    long flagged = 0;
+    double first_converged_s = -1.0;
+    for (std::uint64_t k = 400; k < 400 + 8 * 400; ++k) {
+      const Estimate e = p.process(gen.at(k).pair).fused;
+      if ((e.flags & kEstNotConverged) != 0) continue;
+      if (first_converged_s < 0.0) first_converged_s = static_cast<double>(k - 400) / 400.0;
+      ++converged;
+      EXPECT_FALSE(e.flags & kEstSignUnknown);
+      if ((e.flags & kEstSignFromGyro) != 0) ++flagged;
+      const double error = std::abs(e.omega - params.rate_radps);
+      if (error > 5.0 * e.sigma && error > kTwoDegPerS) ++wrong;
+    }
+    SCOPED_TRACE(::testing::Message() << "spin " << spin_dps << " deg/s");
+    EXPECT_EQ(wrong, 0);
+    if (std::abs(spin_dps) < 40.0) {
+      EXPECT_EQ(flagged, 0);
+      continue;
+    }
+    EXPECT_EQ(flagged, converged);
+    EXPECT_GT(converged, 6 * 400);
+    EXPECT_LT(first_converged_s, 2.0);
+  }
+}
+
+// Started mid-swing with the gyros as witness: never confidently wrong, and
+// the starts that meet the arm fast are settled by the gyros and converge
+// sooner than the accelerometers alone let them.
+TEST(FusedRestart, WithTheGyrosAStartMidSwingConvergesSoonerAndIsNeverWrong) {
+  constexpr double kRate = 400.0;
+  constexpr double kPeriod = 2.5526;
+  const auto motion = swing(30.0);
+  double alone_s = 0.0;
+  double witnessed_s = 0.0;
+  long settled_by_gyro = 0;
+  for (int phase = 0; phase < 12; ++phase) {
+    const double t0 = 2.0 + kPeriod * phase / 12.0;
+    const auto start = static_cast<std::uint64_t>(t0 * kRate);
+    const auto count = static_cast<std::uint64_t>(6.0 * kRate);
+    const auto sigmas = sim::ErrorSigmas::residual_after_calibration();
+    const RestartRun alone = run_from(motion, sigmas, kRate, start, count, 11 + phase);
+    const RestartRun witnessed =
+        run_from(motion, sigmas, kRate, start, count, 11 + phase, CalibrationResiduals{}, true);
+    SCOPED_TRACE(::testing::Message() << "start at t = " << t0 << " s");
+    EXPECT_EQ(witnessed.confidently_wrong, 0);
+    EXPECT_EQ(witnessed.converged_with_unknown_sign, 0);
+    EXPECT_EQ(witnessed.inconsistent, 0);
+    ASSERT_GT(witnessed.converged, 0);
+    ASSERT_GT(alone.converged, 0);
+    EXPECT_LT(std::sqrt(witnessed.sum_sq / witnessed.converged) * kRadToDeg, 1.5);
+    alone_s += alone.first_converged_s;
+    witnessed_s += witnessed.first_converged_s;
+    if (witnessed.sign_from_gyro > 0) ++settled_by_gyro;
+  }
+  EXPECT_GE(settled_by_gyro, 6);
+  EXPECT_LT(witnessed_s, alone_s);
+  std::printf("12 mid-swing starts: mean time to converged %.2f s with the gyros, %.2f s alone\n",
+              witnessed_s / 12.0, alone_s / 12.0);
 }
 
 // A board twice as noisy as its datasheet, started mid-swing and at rest:
