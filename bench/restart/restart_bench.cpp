@@ -26,7 +26,9 @@
 // omegad.toml do; default leaves it its own (a good calibration's).
 // Usage: omega_restart_bench [--rate HZ]... [--phases N] [--seconds S]
 //                            [--errors residual|noisy|drift|large]
-//                            [--model default|matched] [--seed S]
+//                            [--model default|matched] [--gyro on|off]
+//                            [--gyro-bound DPS] [--seed S]
+// --gyro on lets the gyros settle the sign (FusedConfig::sign_from_gyro).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -60,6 +62,8 @@ struct Options {
   double seconds = 8.0;
   std::string errors = "residual";
   std::string model = "default";  ///< the estimator's error model: default or matched
+  bool sign_from_gyro = false;    ///< --gyro on: the gyros as the sign's witness
+  double gyro_bound_dps = 20.0;   ///< --gyro-bound: their bias bound
   std::uint64_t seed = 1;
 };
 
@@ -141,6 +145,8 @@ Tally run(const std::shared_ptr<const omega::sim::MotionProfile>& motion, double
                              .scale_percent = sigmas.accel.scale * 1e2,
                              .misalignment_deg = sigmas.accel.misalignment_rad * kRadToDeg});
   }
+  config.estimators.fused.sign_from_gyro = options.sign_from_gyro;
+  config.estimators.fused.gyro_bias_bound_radps = options.gyro_bound_dps * kDegToRad;
   Pipeline pipeline(config);
   BesselFilter reference_filter =
       bench::reference_filter(config, motion->state(generator.time_of(0)).omega.y());
@@ -209,21 +215,39 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "unknown model '%s': use default or matched\n", options.model.c_str());
         return 2;
       }
+    } else if (std::strcmp(argv[i], "--gyro") == 0 && has_value) {
+      const std::string gyro = argv[++i];
+      if (gyro != "on" && gyro != "off") {
+        std::fprintf(stderr, "unknown --gyro '%s': use on or off\n", gyro.c_str());
+        return 2;
+      }
+      options.sign_from_gyro = gyro == "on";
+    } else if (std::strcmp(argv[i], "--gyro-bound") == 0 && has_value) {
+      options.gyro_bound_dps = std::atof(argv[++i]);
+      if (!(options.gyro_bound_dps > 0.0)) {
+        std::fprintf(stderr, "--gyro-bound must be > 0 deg/s\n");
+        return 2;
+      }
     } else if (std::strcmp(argv[i], "--seed") == 0 && has_value) {
       options.seed = std::strtoull(argv[++i], nullptr, 10);
     } else {
-      std::fprintf(stderr,
-                   "usage: %s [--rate HZ]... [--phases N] [--seconds S] "
-                   "[--errors residual|noisy|drift|large] [--model default|matched] [--seed S]\n"
-                   "  --rate     pair rate; repeat for several (default 400 and 1000)\n"
-                   "  --phases   start phases per pendulum cell (default 40)\n"
-                   "  --seconds  run length after each start (default 8)\n"
-                   "  --errors   sensor error set (default residual)\n"
-                   "  --model    the estimator's residual figures: its defaults (5 mg, 0.5 %%, 0.3 "
-                   "deg)\n             or matched to the error set, as omegad.toml's "
-                   "estimator.residual_* keys set them\n"
-                   "  --seed     first error/noise seed (default 1); run i uses seed + i\n",
-                   argv[0]);
+      std::fprintf(
+          stderr,
+          "usage: %s [--rate HZ]... [--phases N] [--seconds S] "
+          "[--errors residual|noisy|drift|large] [--model default|matched] [--gyro on|off] "
+          "[--seed S]\n"
+          "  --rate     pair rate; repeat for several (default 400 and 1000)\n"
+          "  --phases   start phases per pendulum cell (default 40)\n"
+          "  --seconds  run length after each start (default 8)\n"
+          "  --errors   sensor error set (default residual)\n"
+          "  --model    the estimator's residual figures: its defaults (5 mg, 0.5 %%, 0.3 "
+          "deg)\n             or matched to the error set, as omegad.toml's "
+          "estimator.residual_* keys set them\n"
+          "  --gyro     on: the gyros settle the sign (estimator.sign_from_gyro, 20 deg/s "
+          "bound);\n             off (default): the accelerometers alone\n"
+          "  --gyro-bound  the gyros' bias bound in deg/s (default 20, the datasheet's)\n"
+          "  --seed     first error/noise seed (default 1); run i uses seed + i\n",
+          argv[0]);
       return 2;
     }
   }
@@ -232,11 +256,12 @@ int main(int argc, char** argv) {
   const auto started = std::chrono::steady_clock::now();
   std::printf(
       "Restart bench: the pipeline started mid-motion, %d start phases per pendulum cell, %.0f s "
-      "per run, error set '%s', estimator model '%s'.\n"
+      "per run, error set '%s', estimator model '%s', gyro witness %s (bound %.1f deg/s).\n"
       "wrong: converged samples with |err| > 5 sigma and > 2 deg/s (target 0); cov: converged "
       "|err| <= 2 sigma;\nt_conv: s from start to the first converged sample (p50, p99), never: "
       "runs not converged; unknown: samples flagged sign-unknown.\n\n",
-      options.phases, options.seconds, options.errors.c_str(), options.model.c_str());
+      options.phases, options.seconds, options.errors.c_str(), options.model.c_str(),
+      options.sign_from_gyro ? "on" : "off", options.gyro_bound_dps);
   std::printf("%-28s %5s %4s | %8s %6s %8s | %8s | %6s %6s %5s | %8s %5s\n", "cell", "rate", "runs",
               "conv", "wrong", "worst", "cov", "p50", "p99", "never", "unknown", "inc");
   long total_wrong = 0;
@@ -263,7 +288,7 @@ int main(int argc, char** argv) {
     }
     // Constant spins about Y (the pendulum's axis), started mid-spin: the
     // sign is not observable until something changes the rate.
-    for (const double spin_dps : {-90.0, 45.0, 120.0}) {
+    for (const double spin_dps : {-90.0, 30.0, 45.0, 120.0}) {
       omega::sim::ConstantSpinParams params;
       params.axis = omega::Vec3::UnitY();
       params.rate_radps = spin_dps * omega::kDegToRad;

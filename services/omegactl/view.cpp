@@ -70,9 +70,18 @@ std::string format_status(const protocol::Status& s) {
     line(fmt::format("sensor {}", index++), text);
   }
   const protocol::Status::Estimator& e = s.estimator;
+  std::string witness;
+  if (const auto on = s.pipeline.find("sign_from_gyro");
+      on != s.pipeline.end() && on->is_boolean()) {
+    const auto bound = s.pipeline.find("gyro_bias_bound_radps");
+    witness = *on && bound != s.pipeline.end() && bound->is_number()
+                  ? fmt::format(", the gyros settle the sign above {:.0f} deg/s",
+                                2.0 * bound->get<double>() * kRadToDeg)
+                  : ", accelerometers only";
+  }
   line("estimator",
-       fmt::format("{}{}", e.kind,
-                   e.converged ? (*e.converged ? ", converged" : ", converging") : ""));
+       fmt::format("{}{}{}", e.kind,
+                   e.converged ? (*e.converged ? ", converged" : ", converging") : "", witness));
   const protocol::Status::Calibration& c = s.calibration;
   std::string calibration;
   if (c.applied) {

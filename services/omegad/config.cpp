@@ -118,6 +118,9 @@ void read_estimator(const toml::table* t, EstimatorConfig& c, Errors& e) {
            " %, each accelerometer's scale error left after calibration", true);
   r.number("residual_misalignment_deg", c.residuals.misalignment_deg, 0.0, 20.0,
            " degrees, each accelerometer's axis error left after calibration", true);
+  r.boolean("sign_from_gyro", c.sign_from_gyro);
+  r.number("gyro_bias_bound_dps", c.gyro_bias_bound_dps, 0.0, 250.0,
+           " deg/s, the largest bias the gyros' rate may carry", true);
 }
 
 void read_calibration(const toml::table* t, CalibrationFileConfig& c, Errors& e) {

@@ -107,6 +107,11 @@ struct EstimatorConfig {
   Vec3 sign_axis = Vec3::UnitY();
   /// The residual_* keys: the estimators' error model, and so their sigma.
   CalibrationResiduals residuals;
+  /// The gyros may settle the fused estimate's sign (FusedConfig::sign_from_gyro).
+  bool sign_from_gyro = true;
+  /// The largest bias the gyros' rate may carry, deg/s: the datasheet's
+  /// initial zero-rate tolerance, less after a still-gyro-bias calibration.
+  double gyro_bias_bound_dps = 20.0;
 };
 
 struct CalibrationFileConfig {

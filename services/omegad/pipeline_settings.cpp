@@ -14,6 +14,9 @@ PipelineConfig daemon_pipeline_config(const Config& config, const CalibrationSet
   pipeline.calibration = calibration;
   pipeline.estimators.accel_errors.noise_bandwidth_hz = accel_noise_bandwidth_hz(config.sensors);
   set_residuals(pipeline.estimators.accel_errors, config.estimator.residuals);
+  pipeline.estimators.fused.sign_from_gyro = config.estimator.sign_from_gyro;
+  pipeline.estimators.fused.gyro_bias_bound_radps =
+      config.estimator.gyro_bias_bound_dps * kDegToRad;
   return pipeline;
 }
 

@@ -57,7 +57,9 @@ ordered_json pipeline_json(const PipelineConfig& config) {
           {"accel_scale_sigma", e.scale_sigma},
           {"accel_misalignment_sigma_rad", e.misalignment_sigma_rad},
           {"max_gap_s", config.max_gap_s},
-          {"hold_on_tag_mismatch", config.hold_on_tag_mismatch}};
+          {"hold_on_tag_mismatch", config.hold_on_tag_mismatch},
+          {"sign_from_gyro", config.estimators.fused.sign_from_gyro},
+          {"gyro_bias_bound_radps", config.estimators.fused.gyro_bias_bound_radps}};
 }
 
 PipelineConfig pipeline_from_json(const json& pipeline) {
@@ -86,6 +88,16 @@ PipelineConfig pipeline_from_json(const json& pipeline) {
                     hold.dump()));
   }
   config.hold_on_tag_mismatch = hold.get<bool>();
+  // Newer than the fields above: a daemon without them had no gyro witness.
+  FusedConfig& fused = config.estimators.fused;
+  if (const auto witness = pipeline.find("sign_from_gyro"); witness != pipeline.end()) {
+    if (!witness->is_boolean()) {
+      throw StatusError(fmt::format("STATUS pipeline \"sign_from_gyro\" is {}, not true or false",
+                                    witness->dump()));
+    }
+    fused.sign_from_gyro = witness->get<bool>();
+    fused.gyro_bias_bound_radps = number(pipeline, "gyro_bias_bound_radps");
+  }
   return config;
 }
 

@@ -6,9 +6,9 @@ namespace omega {
 namespace {
 
 constexpr std::array<std::string_view, kPublishedFlagCount> kFlagNames = {
-    "synced",    "calibrated",     "saturated",    "converged",   "gated",
-    "fault",     "misaligned",     "missed_tick",  "overrun",     "recovered",
-    "simulated", "irregular_tick", "sign_unknown", "inconsistent"};
+    "synced",    "calibrated",     "saturated",    "converged",    "gated",
+    "fault",     "misaligned",     "missed_tick",  "overrun",      "recovered",
+    "simulated", "irregular_tick", "sign_unknown", "inconsistent", "sign_from_gyro"};
 
 double finite_or_nan(double value) {
   return std::isfinite(value) ? value : std::numeric_limits<double>::quiet_NaN();
@@ -88,6 +88,7 @@ PublishedValues published_values(const PipelineOutput& out, std::uint32_t pair_f
   if ((pf & kPairIrregularTick) != 0) flags |= kFlagIrregularTick;
   if ((estimate.flags & kEstSignUnknown) != 0 && !v.held) flags |= kFlagSignUnknown;
   if ((estimate.flags & kEstInconsistent) != 0) flags |= kFlagInconsistent;
+  if ((estimate.flags & kEstSignFromGyro) != 0 && !v.held) flags |= kFlagSignFromGyro;
   v.flags = flags;
   return v;
 }

@@ -38,8 +38,11 @@ enum PublishedFlag : std::uint32_t {
   /// The estimate disagreed with the measurements beyond chance; the
   /// estimator restarted its acquisition (counted in status).
   kFlagInconsistent = 1u << 13,
+  /// The sign was settled by the gyros (estimator.sign_from_gyro), not by
+  /// the accelerometers' own evidence.
+  kFlagSignFromGyro = 1u << 14,
 };
-inline constexpr int kPublishedFlagCount = 14;
+inline constexpr int kPublishedFlagCount = 15;
 
 /// "synced", "calibrated", ... as the protocol names bit `bit`; "unknown"
 /// outside 0..kPublishedFlagCount-1.

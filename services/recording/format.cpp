@@ -149,6 +149,8 @@ std::string format_header(const RecordingHeader& h) {
   line("accel_misalignment_sigma_rad", h.accel_misalignment_sigma_rad);
   line("max_gap_s", h.max_gap_s);
   line("hold_on_tag_mismatch", h.hold_on_tag_mismatch);
+  line("sign_from_gyro", h.sign_from_gyro);
+  line("gyro_bias_bound_radps", h.gyro_bias_bound_radps);
   line("calibration_applied", h.calibration_applied);
   line("calibration_file", one_line(h.calibration_file));
   line("calibration_method", one_line(h.calibration_method));
@@ -211,6 +213,8 @@ PipelineConfig pipeline_config(const RecordingHeader& h) {
   config.estimators.accel_errors.misalignment_sigma_rad = h.accel_misalignment_sigma_rad;
   config.max_gap_s = h.max_gap_s;
   config.hold_on_tag_mismatch = h.hold_on_tag_mismatch;
+  config.estimators.fused.sign_from_gyro = h.sign_from_gyro;
+  config.estimators.fused.gyro_bias_bound_radps = h.gyro_bias_bound_radps;
   return config;
 }
 
@@ -227,6 +231,8 @@ void set_pipeline(RecordingHeader& h, const PipelineConfig& config) {
   h.accel_misalignment_sigma_rad = e.misalignment_sigma_rad;
   h.max_gap_s = config.max_gap_s;
   h.hold_on_tag_mismatch = config.hold_on_tag_mismatch;
+  h.sign_from_gyro = config.estimators.fused.sign_from_gyro;
+  h.gyro_bias_bound_radps = config.estimators.fused.gyro_bias_bound_radps;
   h.calibration = config.calibration;
 }
 
@@ -284,6 +290,10 @@ void parse_header_line(std::string_view line, RecordingHeader& h, const std::str
     number(h.max_gap_s);
   } else if (key == "hold_on_tag_mismatch") {
     h.hold_on_tag_mismatch = parse_bool(value, where, key);
+  } else if (key == "sign_from_gyro") {
+    h.sign_from_gyro = parse_bool(value, where, key);
+  } else if (key == "gyro_bias_bound_radps") {
+    number(h.gyro_bias_bound_radps);
   } else if (key == "calibration_applied") {
     h.calibration_applied = parse_bool(value, where, key);
   } else if (key == "calibration_file") {

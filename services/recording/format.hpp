@@ -61,6 +61,10 @@ struct RecordingHeader {
   double accel_misalignment_sigma_rad = AccelErrorModel{}.misalignment_sigma_rad;
   double max_gap_s = 0.25;
   bool hold_on_tag_mismatch = true;
+  /// The fused estimator's gyro witness (FusedConfig::sign_from_gyro); a
+  /// recording without these keys was made without it.
+  bool sign_from_gyro = false;
+  double gyro_bias_bound_radps = FusedConfig{}.gyro_bias_bound_radps;
   // The calibration in effect when the recording started.
   bool calibration_applied = false;
   std::string calibration_file;

@@ -44,6 +44,8 @@ RecordingHeader awkward_header() {
   h.accel_misalignment_sigma_rad = 0.019198621771937624;
   h.max_gap_s = 0.3;
   h.hold_on_tag_mismatch = false;
+  h.sign_from_gyro = true;
+  h.gyro_bias_bound_radps = 2.0 * kDegToRad;
   h.calibration_applied = true;
   h.calibration_file = "/var/lib/omegad/calibration.toml";
   h.calibration_method = "relative";
@@ -143,6 +145,8 @@ TEST(RecordingFormat, HeaderAndPairsReadBackBitForBit) {
   EXPECT_TRUE(same_bits(h.accel_misalignment_sigma_rad, header.accel_misalignment_sigma_rad));
   EXPECT_TRUE(same_bits(h.max_gap_s, 0.3));
   EXPECT_FALSE(h.hold_on_tag_mismatch);
+  EXPECT_TRUE(h.sign_from_gyro);
+  EXPECT_TRUE(same_bits(h.gyro_bias_bound_radps, header.gyro_bias_bound_radps));
   EXPECT_TRUE(h.calibration_applied);
   EXPECT_EQ(h.calibration_file, header.calibration_file);
   EXPECT_EQ(h.calibration_method, "relative");

@@ -38,6 +38,8 @@ TEST(Config, EmptyFileGivesTheDocumentedDefaults) {
   EXPECT_DOUBLE_EQ(c.estimator.residuals.bias_mg, 5.0);
   EXPECT_DOUBLE_EQ(c.estimator.residuals.scale_percent, 0.5);
   EXPECT_DOUBLE_EQ(c.estimator.residuals.misalignment_deg, 0.3);
+  EXPECT_TRUE(c.estimator.sign_from_gyro);
+  EXPECT_DOUBLE_EQ(c.estimator.gyro_bias_bound_dps, 20.0);
   EXPECT_EQ(c.server.socket, "/run/omegad/omegad.sock");
   EXPECT_EQ(c.server.socket_mode, 0660u);
   EXPECT_EQ(c.server.max_clients, 32);
@@ -79,6 +81,8 @@ sign_axis = [2.0, 0.0, 0.0]
 residual_bias_mg = 15
 residual_scale_percent = 1.0
 residual_misalignment_deg = 1.25
+sign_from_gyro = false
+gyro_bias_bound_dps = 2.5
 [server]
 socket_mode = 0o640
 queue_kib = 64
@@ -97,6 +101,8 @@ queue_kib = 64
   EXPECT_DOUBLE_EQ(c.estimator.residuals.bias_mg, 15.0);
   EXPECT_DOUBLE_EQ(c.estimator.residuals.scale_percent, 1.0);
   EXPECT_DOUBLE_EQ(c.estimator.residuals.misalignment_deg, 1.25);
+  EXPECT_FALSE(c.estimator.sign_from_gyro);
+  EXPECT_DOUBLE_EQ(c.estimator.gyro_bias_bound_dps, 2.5);
   EXPECT_EQ(c.server.socket_mode, 0640u);
   EXPECT_EQ(c.server.queue_kib, 64);
 }

@@ -197,6 +197,8 @@ TEST(PipelineJson, EverySettingReadsBackBitForBit) {
   e.misalignment_sigma_rad = 0.3 * kDegToRad;
   config.max_gap_s = 0.125;
   config.hold_on_tag_mismatch = false;
+  config.estimators.fused.sign_from_gyro = true;
+  config.estimators.fused.gyro_bias_bound_radps = 2.0 * kDegToRad;
   // Through the text, as a client reads it off the socket.
   const std::string text = protocol::pipeline_json(config).dump();
   const PipelineConfig back = protocol::pipeline_from_json(nlohmann::json::parse(text));
@@ -212,6 +214,13 @@ TEST(PipelineJson, EverySettingReadsBackBitForBit) {
   EXPECT_EQ(b.misalignment_sigma_rad, e.misalignment_sigma_rad);
   EXPECT_EQ(back.max_gap_s, config.max_gap_s);
   EXPECT_EQ(back.hold_on_tag_mismatch, config.hold_on_tag_mismatch);
+  EXPECT_TRUE(back.estimators.fused.sign_from_gyro);
+  EXPECT_EQ(back.estimators.fused.gyro_bias_bound_radps, 2.0 * kDegToRad);
+  // A daemon from before the gyro witness sends neither key: none is used.
+  nlohmann::json older = protocol::pipeline_json(config);
+  older.erase("sign_from_gyro");
+  older.erase("gyro_bias_bound_radps");
+  EXPECT_FALSE(protocol::pipeline_from_json(older).estimators.fused.sign_from_gyro);
 }
 
 TEST(PipelineJson, AMissingOrWrongFieldIsNamed) {
