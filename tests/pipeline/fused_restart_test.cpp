@@ -78,6 +78,17 @@ RestartRun run_from(const std::shared_ptr<const sim::MotionProfile>& motion,
   return run;
 }
 
+/// A restart on an ordinary run: converged, never confidently wrong, never
+/// converged with its sign unknown, no restart of its own, and once
+/// converged as good as a run started at rest (about 1 deg/s).
+void expect_clean(const RestartRun& run) {
+  EXPECT_EQ(run.confidently_wrong, 0);
+  EXPECT_EQ(run.converged_with_unknown_sign, 0);
+  EXPECT_EQ(run.inconsistent, 0);
+  ASSERT_GT(run.converged, 0);
+  EXPECT_LT(std::sqrt(run.sum_sq / run.converged) * kRadToDeg, 1.5);
+}
+
 std::shared_ptr<const sim::MotionProfile> swing(double release_deg) {
   return std::make_shared<sim::PendulumMotion>(sim::article_pendulum(release_deg));
 }
@@ -96,13 +107,8 @@ TEST(FusedRestart, StartedMidSwingIsNeverConfidentlyWrong) {
                                     static_cast<std::uint64_t>(t0 * kRate),
                                     static_cast<std::uint64_t>(6.0 * kRate), 11 + phase);
     SCOPED_TRACE(::testing::Message() << "start at t = " << t0 << " s");
-    EXPECT_EQ(run.confidently_wrong, 0);
-    EXPECT_EQ(run.converged_with_unknown_sign, 0);
-    EXPECT_EQ(run.inconsistent, 0);
-    ASSERT_GT(run.converged, 0);
+    expect_clean(run);
     EXPECT_LT(run.first_converged_s, 4.0);
-    // Once converged it is as good as a run started at rest (about 1 deg/s).
-    EXPECT_LT(std::sqrt(run.sum_sq / run.converged) * kRadToDeg, 1.5);
     if (run.sign_unknown > 0) ++started_moving;
   }
   // Most starts meet the arm at speed, and say first that the sign is unknown.
@@ -156,6 +162,16 @@ TEST(FusedRestart, ToldWhatAHurriedCalibrationLeftItsSigmaIsHonestAgain) {
       with_residuals.confidently_wrong, with_defaults.confidently_wrong);
 }
 
+/// A steady spin of the article's rig (D = 0.533 m) at 400 pairs/s, its
+/// residual errors drawn from seed 5.
+sim::PairGenerator spin_at_400hz(const sim::ConstantSpinParams& params) {
+  sim::PairGeneratorConfig gen_config;
+  gen_config.sample_rate_hz = 400.0;
+  return sim::PairGenerator(std::make_shared<sim::ConstantSpin>(params), sim::article_rig(0.533),
+                            sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), 5),
+                            gen_config);
+}
+
 // A steady spin about a fixed axis: |omega| is measured, its sign never is.
 // The estimate says so for the whole run and never claims convergence.
 TEST(FusedRestart, ASteadySpinKeepsItsSignUnknown) {
@@ -163,12 +179,7 @@ TEST(FusedRestart, ASteadySpinKeepsItsSignUnknown) {
     sim::ConstantSpinParams params;
     params.axis = Vec3::UnitY();
     params.rate_radps = spin_dps * kDegToRad;
-    const auto spin = std::make_shared<sim::ConstantSpin>(params);
-    sim::PairGeneratorConfig gen_config;
-    gen_config.sample_rate_hz = 400.0;
-    const sim::PairGenerator gen(
-        spin, sim::article_rig(0.533),
-        sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), 5), gen_config);
+    const sim::PairGenerator gen = spin_at_400hz(params);
     Pipeline p(testing::config_for(gen));
     long estimated = 0;
     long converged = 0;
@@ -208,12 +219,7 @@ TEST(FusedRestart, TheGyrosSettleTheSignOfASpinFasterThanTheirBiasBound) {
     sim::ConstantSpinParams params;
     params.axis = Vec3::UnitY();
     params.rate_radps = spin_dps * kDegToRad;
-    const auto spin = std::make_shared<sim::ConstantSpin>(params);
-    sim::PairGeneratorConfig gen_config;
-    gen_config.sample_rate_hz = 400.0;
-    const sim::PairGenerator gen(
-        spin, sim::article_rig(0.533),
-        sim::draw_rig_errors(sim::ErrorSigmas::residual_after_calibration(), 5), gen_config);
+    const sim::PairGenerator gen = spin_at_400hz(params);
     PipelineConfig config = testing::config_for(gen);
     config.estimators.fused.sign_from_gyro = true;
     Pipeline p(config);
@@ -262,12 +268,8 @@ TEST(FusedRestart, WithTheGyrosAStartMidSwingConvergesSoonerAndIsNeverWrong) {
     const RestartRun witnessed =
         run_from(motion, sigmas, kRate, start, count, 11 + phase, CalibrationResiduals{}, true);
     SCOPED_TRACE(::testing::Message() << "start at t = " << t0 << " s");
-    EXPECT_EQ(witnessed.confidently_wrong, 0);
-    EXPECT_EQ(witnessed.converged_with_unknown_sign, 0);
-    EXPECT_EQ(witnessed.inconsistent, 0);
-    ASSERT_GT(witnessed.converged, 0);
+    expect_clean(witnessed);
     ASSERT_GT(alone.converged, 0);
-    EXPECT_LT(std::sqrt(witnessed.sum_sq / witnessed.converged) * kRadToDeg, 1.5);
     alone_s += alone.first_converged_s;
     witnessed_s += witnessed.first_converged_s;
     if (witnessed.sign_from_gyro > 0) ++settled_by_gyro;
