@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -353,14 +354,20 @@ class FusedCore final : public FusedEstimator::Impl {
     }
   }
 
-  /// +1 or -1 when the gyros' rate about the axis is beyond any bias the
-  /// bound allows (FusedConfig::sign_from_gyro), else 0. kFixedAxis only:
+  /// The gyros' rate about the axis when they are a witness here
+  /// (FusedConfig::sign_from_gyro, not saturated). kFixedAxis only:
   /// kGeneral's direction is found by its acquisition fit.
+  std::optional<double> gyro_witness(const EstimatorInput& input) const {
+    if (R != 1 || !config_.sign_from_gyro) return std::nullopt;
+    return input.gyro_rate_e2_radps;
+  }
+
+  /// +1 or -1 when the gyros' rate about the axis is beyond any bias the
+  /// bound allows, else 0.
   int witness_sign(const EstimatorInput& input) const {
-    if (R != 1 || !config_.sign_from_gyro || !input.gyro_rate_e2_radps) return 0;
-    const double rate = *input.gyro_rate_e2_radps;
-    if (!(std::abs(rate) > kWitnessBounds * config_.gyro_bias_bound_radps)) return 0;
-    return rate > 0.0 ? 1 : -1;
+    const std::optional<double> rate = gyro_witness(input);
+    if (!rate || !(std::abs(*rate) > kWitnessBounds * config_.gyro_bias_bound_radps)) return 0;
+    return *rate > 0.0 ? 1 : -1;
   }
 
   /// The gyros have settled the sign: the hypotheses of the other sign go,
@@ -393,10 +400,10 @@ class FusedCore final : public FusedEstimator::Impl {
   /// (a wrong branch, a spin whose rotating gravity the error states took
   /// for a swing), whatever its innovations say.
   bool contradicts_gyro(const EstimatorInput& input) const {
-    if (R != 1 || !config_.sign_from_gyro || !input.gyro_rate_e2_radps) return false;
-    const double gyro = *input.gyro_rate_e2_radps;
-    const double gap = std::abs(ekf_.rates()(0) - gyro);
-    return gap > config_.gyro_bias_bound_radps + kGyroScaleTolerance * std::abs(gyro) +
+    const std::optional<double> gyro = gyro_witness(input);
+    if (!gyro) return false;
+    const double gap = std::abs(ekf_.rates()(0) - *gyro);
+    return gap > config_.gyro_bias_bound_radps + kGyroScaleTolerance * std::abs(*gyro) +
                      kContradictionSigmas * std::sqrt(ekf_.rate_cov()(0, 0));
   }
 
