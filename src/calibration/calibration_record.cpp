@@ -1,10 +1,9 @@
-// TOML form of the calibration record (see calibration_record.hpp for the
-// layout). One set of validity rules serves both directions, so that nothing
-// is ever written that could not be read back.
+// The calibration record's reader (see calibration_record.hpp for the
+// layout), its configuration check and its digest. The validity rules it
+// shares with the writer (calibration_record_writer.cpp) are in
+// record_rules.hpp.
 #include <toml++/toml.h>
-#include <Eigen/SVD>
 #include <array>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -14,210 +13,13 @@
 
 #include "omega/calibration_record.hpp"
 #include "omega/toml_schema.hpp"
-#include "pose_spread.hpp"
+#include "record_rules.hpp"
 
 namespace omega {
 
 namespace {
 
-using namespace std::string_view_literals;
-
-constexpr std::array<CalibrationMethod, 6> kAllMethods{
-    CalibrationMethod::kGeneralSensorModel, CalibrationMethod::kGeneralCorrectionModel,
-    CalibrationMethod::kSixPosition,        CalibrationMethod::kInPlane,
-    CalibrationMethod::kRelative,           CalibrationMethod::kStillGyroBias};
-
-// A matrix whose singular values differ by more than this is no calibration
-// of a working sensor; it would amplify noise a million-fold in some direction.
-constexpr double kMinMatrixRcond = 1e-6;
-// Valid 7-bit I2C addresses outside the reserved ranges (I2C-bus spec, 3.1.12).
-constexpr std::int64_t kMinI2cAddress = 0x08;
-constexpr std::int64_t kMaxI2cAddress = 0x77;
-
-// ---- Validity rules shared by writer and reader. Each returns the problem,
-// or an empty string.
-
-std::string matrix_problem(const Mat3& m, bool may_drop_one_axis) {
-  if (!m.allFinite()) return "has a non-finite entry";
-  const Vec3 s = calibration_detail::singular_values(m);
-  if (s(0) > 0.0 && s(2) >= kMinMatrixRcond * s(0)) return {};
-  if (may_drop_one_axis && s(0) > 0.0 && s(1) >= kMinMatrixRcond * s(0)) return {};
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "is singular (singular values %g, %g, %g)", s(0), s(1), s(2));
-  return std::string(buf) +
-         (may_drop_one_axis ? ": even the in-plane method keeps two axes"
-                            : ": a calibration matrix must be invertible (only an accelerometer "
-                              "map fitted with the in-plane method may drop one axis)");
-}
-
-bool includes_in_plane(const std::vector<FitReport>& fits) {
-  for (const FitReport& f : fits) {
-    if (f.method == CalibrationMethod::kInPlane) return true;
-  }
-  return false;
-}
-
-std::string address_problem(std::int64_t address) {
-  if (address >= kMinI2cAddress && address <= kMaxI2cAddress) return {};
-  return "is not a usable 7-bit I2C address";
-}
-
-std::string fit_problem(const FitReport& fit) {
-  if (!(std::isfinite(fit.rms_residual) && fit.rms_residual >= 0.0)) {
-    return "rms residual must be a finite number >= 0";
-  }
-  if (!(std::isfinite(fit.condition_number) && fit.condition_number >= 1.0)) {
-    return "condition number must be a finite number >= 1";
-  }
-  if (fit.pose_residuals.size() < kMinPoses) return "a fit has at least 4 pose residuals";
-  for (const Vec3& r : fit.pose_residuals) {
-    if (!r.allFinite()) return "pose residuals must be finite";
-  }
-  return {};
-}
-
-std::optional<CalibrationMethod> parse_method(std::string_view name) {
-  for (CalibrationMethod m : kAllMethods) {
-    if (to_string(m) == name) return m;
-  }
-  return std::nullopt;
-}
-
-std::string method_names() {
-  std::string out = "one of ";
-  for (std::size_t i = 0; i < kAllMethods.size(); ++i) {
-    if (i > 0) out += i + 1 == kAllMethods.size() ? " or " : ", ";
-    out += '"' + std::string(to_string(kAllMethods[i])) + '"';
-  }
-  return out;
-}
-
-std::string sensor_path(std::size_t i) {
-  return "sensor[" + std::to_string(i) + "]";
-}
-
-struct Channel {
-  std::string_view name;  // "accel" / "gyro"
-  std::string_view unit;  // key suffix: "mps2" / "radps"
-  std::string_view unit_text;
-};
-constexpr Channel kAccel{"accel", "mps2", "m/s^2"};
-constexpr Channel kGyro{"gyro", "radps", "rad/s"};
-
-// ---- Writer. The text is emitted directly rather than through toml++'s
-// formatter, for a stable key order, comments, and floats in their shortest
-// exact form (toml++ 3.3 prints 0.533 as 0.53300000000000003). The reader
-// (toml++) is what checks it: every record written is parsed back in tests.
-
-std::string toml_float(double v) {
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
-  std::string out(buf, res.ptr);
-  if (out.find_first_of(".e") == std::string::npos) out += ".0";  // TOML floats need one
-  return out;
-}
-
-std::string toml_string(std::string_view text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-          char esc[8];
-          std::snprintf(esc, sizeof esc, "\\u%04x", static_cast<unsigned>(c));
-          out += esc;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-std::string toml_vec3(const Vec3& v) {
-  return "[" + toml_float(v.x()) + ", " + toml_float(v.y()) + ", " + toml_float(v.z()) + "]";
-}
-
-void write_channel(std::string& out, const Channel& ch, const AffineMap& map,
-                   const std::vector<FitReport>& fits) {
-  const std::string unit(ch.unit);
-  out += "\n[sensor." + std::string(ch.name) + "]\nmatrix = [\n";
-  for (int r = 0; r < 3; ++r) out += "  " + toml_vec3(map.matrix.row(r).transpose()) + ",\n";
-  out += "]\noffset_" + unit + " = " + toml_vec3(map.offset) + "\n";
-  for (const FitReport& f : fits) {
-    out += "\n[[sensor." + std::string(ch.name) + ".fit]]\n";
-    out += "method = " + toml_string(to_string(f.method)) + "\n";
-    out += "rms_residual_" + unit + " = " + toml_float(f.rms_residual) + "\n";
-    out += "condition_number = " + toml_float(f.condition_number) + "\n";
-    out += "pose_residuals_" + unit + " = [\n";
-    for (const Vec3& r : f.pose_residuals) out += "  " + toml_vec3(r) + ",\n";
-    out += "]\n";
-  }
-}
-
-std::string toml_date_time(std::chrono::sys_seconds t) {
-  const auto day = std::chrono::floor<std::chrono::days>(t);
-  const std::chrono::year_month_day ymd{day};
-  const std::chrono::hh_mm_ss<std::chrono::seconds> hms{t - day};
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%04d-%02u-%02uT%02d:%02d:%02dZ", static_cast<int>(ymd.year()),
-                static_cast<unsigned>(ymd.month()), static_cast<unsigned>(ymd.day()),
-                static_cast<int>(hms.hours().count()), static_cast<int>(hms.minutes().count()),
-                static_cast<int>(hms.seconds().count()));
-  return buf;
-}
-
-[[noreturn]] void refuse_write(const std::string& path, const std::string& problem) {
-  throw CalibrationError("cannot write calibration record: " + path + " " + problem + ".");
-}
-
-void check_writable(const CalibrationRecord& rec) {
-  const std::chrono::year year =
-      std::chrono::year_month_day{std::chrono::floor<std::chrono::days>(rec.created_utc)}.year();
-  if (year < std::chrono::year{1} || year > std::chrono::year{9999}) {
-    refuse_write("created_utc", "must lie in the years 1 to 9999 (TOML dates have four digits)");
-  }
-  const CalibrationConfig& cfg = rec.configuration;
-  if (cfg.sample_rate_hz && !(std::isfinite(*cfg.sample_rate_hz) && *cfg.sample_rate_hz > 0.0)) {
-    refuse_write("configuration.sample_rate_hz", "must be a finite number > 0");
-  }
-  if (cfg.baseline_m && !cfg.baseline_m->allFinite()) {
-    refuse_write("configuration.baseline_m", "must be finite");
-  }
-  if (rec.addresses[0] == rec.addresses[1]) {
-    refuse_write("sensor[1].address",
-                 "equals sensor 1's; the two sensors need different addresses");
-  }
-  for (std::size_t i = 0; i < 2; ++i) {
-    const std::string at = sensor_path(i);
-    if (const std::string p = address_problem(rec.addresses[i]); !p.empty()) {
-      refuse_write(at + ".address", p);
-    }
-    for (const Channel* ch : {&kAccel, &kGyro}) {
-      const bool accel = ch == &kAccel;
-      const AffineMap& map = accel ? rec.set.accel[i] : rec.set.gyro[i];
-      const std::vector<FitReport>& fits = accel ? rec.accel_fits[i] : rec.gyro_fits[i];
-      const std::string path = at + "." + std::string(ch->name);
-      if (const std::string p = matrix_problem(map.matrix, accel && includes_in_plane(fits));
-          !p.empty()) {
-        refuse_write(path + ".matrix", p);
-      }
-      if (!map.offset.allFinite()) refuse_write(path + ".offset", "must be finite");
-      for (std::size_t k = 0; k < fits.size(); ++k) {
-        if (const std::string p = fit_problem(fits[k]); !p.empty()) {
-          refuse_write(path + ".fit[" + std::to_string(k) + "]", p);
-        }
-      }
-    }
-  }
-}
-
-// ---- Reader.
+using namespace calibration_detail;
 
 // The value as written in TOML, shortened, and what type it is.
 std::string describe(const toml::node& n) {
@@ -464,43 +266,6 @@ void read_channel(const Reader& rd, const toml::table& sensor, const std::string
 }
 
 }  // namespace
-
-std::string write_calibration_toml(const CalibrationRecord& record) {
-  check_writable(record);
-  std::string out =
-      "# omegad calibration record: corrected = matrix * reading + offset, per sensor and\n"
-      "# channel, in SI units (m/s^2, rad/s). Layout: include/omega/calibration_record.hpp.\n";
-  out += "format_version = " + std::to_string(kCalibrationFormatVersion) + "\n";
-  out += "method = " + toml_string(to_string(record.method)) + "\n";
-  out += "created_utc = " + toml_date_time(record.created_utc) + "\n";
-
-  const CalibrationConfig& cfg = record.configuration;
-  out += "\n[configuration]\n";
-  if (!cfg.identity.empty()) out += "identity = " + toml_string(cfg.identity) + "\n";
-  if (cfg.accel_range) out += "accel_range = " + toml_string(to_string(*cfg.accel_range)) + "\n";
-  if (cfg.gyro_range) {
-    out += "gyro_range = " + toml_string(to_string(*cfg.gyro_range)) + "  # degrees/s\n";
-  }
-  if (cfg.sample_rate_hz) out += "sample_rate_hz = " + toml_float(*cfg.sample_rate_hz) + "\n";
-  if (cfg.baseline_m) out += "baseline_m = " + toml_vec3(*cfg.baseline_m) + "  # p2 - p1\n";
-
-  for (std::size_t i = 0; i < 2; ++i) {
-    char address[8];
-    std::snprintf(address, sizeof address, "0x%02x", static_cast<unsigned>(record.addresses[i]));
-    out += "\n# Sensor " + std::to_string(i + 1) + "\n[[sensor]]\naddress = " + address + "\n";
-    write_channel(out, kAccel, record.set.accel[i], record.accel_fits[i]);
-    write_channel(out, kGyro, record.set.gyro[i], record.gyro_fits[i]);
-  }
-  // The last guard of "never write what cannot be read back" (for example an
-  // identity that is not valid UTF-8).
-  try {
-    (void)parse_calibration_toml(out, "the record being written");
-  } catch (const CalibrationError& e) {
-    throw CalibrationError(
-        std::string("cannot write calibration record: it would not read back: ") + e.what());
-  }
-  return out;
-}
 
 CalibrationRecord parse_calibration_toml(std::string_view text, std::string_view source_name) {
   toml::table root;
