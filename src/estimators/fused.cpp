@@ -8,12 +8,12 @@
 #include <cmath>
 #include <limits>
 #include <optional>
-#include <stdexcept>
-#include <string>
 
 #include "consistency_monitor.hpp"
+#include "fused_config.hpp"
 #include "omega/estimators.hpp"
 #include "rate_acquisition.hpp"
+#include "rate_branches.hpp"
 #include "rate_ekf.hpp"
 #include "stillness_detector.hpp"
 
@@ -36,6 +36,7 @@ using fused_detail::kAlphaChannel;
 using fused_detail::kAlphaSign;
 using fused_detail::kRow;
 using fused_detail::RateAcquisition;
+using fused_detail::RateBranches;
 using fused_detail::RateEkf;
 using fused_detail::Row;
 using fused_detail::StillnessDetector;
@@ -132,8 +133,8 @@ class FusedCore final : public FusedEstimator::Impl {
     bool inconsistent = false;
     if (input.saturated) {
       if (phase_ == Phase::kTrack) coast(ekf_, dt, omega_parallel);
-      for (int b = 0; b < branch_count_; ++b) coast(branches_[b].ekf, dt, omega_parallel);
-      if (phase_ == Phase::kTrack || branch_count_ > 0) coast_s_ += dt;
+      branches_.for_each([&](Ekf& ekf) { coast(ekf, dt, omega_parallel); });
+      if (phase_ == Phase::kTrack || !branches_.empty()) coast_s_ += dt;
     } else {
       coast_s_ = 0.0;
       // Stillness is a property of the data, not of a filter: one test.
@@ -281,7 +282,7 @@ class FusedCore final : public FusedEstimator::Impl {
       const double z = kMagnitudeSpanSigmas * (2.0 * k / (kMagnitudeNodes - 1) - 1.0);
       radius[static_cast<std::size_t>(k)] = std::sqrt(std::max(m + z * y1_sigma_total, 0.0));
     }
-    branch_count_ = 0;
+    branches_.clear();
     for (int k = 0; k < kMagnitudeNodes; ++k) {
       const auto at = [&](int i) {
         return radius[static_cast<std::size_t>(std::clamp(i, 0, kMagnitudeNodes - 1))];
@@ -291,67 +292,31 @@ class FusedCore final : public FusedEstimator::Impl {
           0.25 * (at(k + 1) - at(k - 1)) * (k == 0 || k == kMagnitudeNodes - 1 ? 2.0 : 1.0);
       const double radial_var = radial_sd * radial_sd + floor * floor;
       for (const double sign : {1.0, -1.0}) {
-        Branch& branch = branches_[static_cast<std::size_t>(branch_count_++)];
-        branch.ekf = ekf_;  // the configured priors and walks
-        branch.ekf.start(Rates::Constant(sign * at(k)), RateCov::Constant(radial_var));
-        branch.log_weight = 0.0;
+        Ekf branch = ekf_;  // the configured priors and walks
+        branch.start(Rates::Constant(sign * at(k)), RateCov::Constant(radial_var));
+        branches_.add(branch);
       }
     }
     phase_ = Phase::kBranches;
-    merge_close_branches();
+    track_if_one(branches_.merge_close());
   }
 
   void follow_branches(const Vec3& y, const Vec3& a1_frame, double dt, double omega_parallel,
                        Verdict verdict, bool update_due) {
-    for (int b = 0; b < branch_count_; ++b) {
-      const Step step = advance(branches_[b].ekf, y, a1_frame, dt, omega_parallel,
-                                verdict == Verdict::kRest, update_due);
-      if (step.updated) branches_[b].log_weight += step.innovation.log_likelihood;
-    }
-    double best = -std::numeric_limits<double>::infinity();
-    for (int b = 0; b < branch_count_; ++b) best = std::max(best, branches_[b].log_weight);
-    // Normalised so that the best is 0; a branch whose evidence is this far
-    // below the best is dropped: it is kBranchOdds times less likely.
-    int kept = 0;
-    for (int b = 0; b < branch_count_; ++b) {
-      branches_[b].log_weight -= best;
-      if (branches_[b].log_weight > -std::log(kBranchOdds)) {
-        if (kept != b) branches_[kept] = branches_[b];
-        ++kept;
-      }
-    }
-    branch_count_ = kept;
-    merge_close_branches();
+    branches_.weigh([&](Ekf& ekf) -> std::optional<double> {
+      const Step step =
+          advance(ekf, y, a1_frame, dt, omega_parallel, verdict == Verdict::kRest, update_due);
+      if (!step.updated) return std::nullopt;
+      return step.innovation.log_likelihood;
+    });
+    track_if_one(branches_.merge_close());
   }
 
-  /// Branches that now describe nearly the same rate (means within
-  /// kMergeSigmas of their combined sigma) become one, a Gaussian that
-  /// covers both: at a turning point +|w| and -|w| are the same rate, and
-  /// two magnitudes that both still fit are one uncertain magnitude. Rates
-  /// of opposite sign are apart by 2 |w|, so they merge only near zero.
-  /// When one branch is left, it is the filter.
-  void merge_close_branches() {
-    for (int i = 0; i < branch_count_; ++i) {
-      for (int j = branch_count_ - 1; j > i; --j) {
-        Ekf& a = branches_[i].ekf;
-        const Ekf& b = branches_[j].ekf;
-        const double gap = (a.rates() - b.rates()).squaredNorm();
-        if (gap > kMergeSigmas * kMergeSigmas * (a.rate_cov().trace() + b.rate_cov().trace())) {
-          continue;
-        }
-        const double wa = std::exp(branches_[i].log_weight);
-        const double wb = std::exp(branches_[j].log_weight);
-        a.merge(b, wa / (wa + wb));
-        branches_[i].log_weight = std::log(wa + wb);
-        for (int k = j; k + 1 < branch_count_; ++k) branches_[k] = branches_[k + 1];
-        --branch_count_;
-      }
-    }
-    if (branch_count_ == 1) {
-      ekf_ = branches_[0].ekf;
-      branch_count_ = 0;
-      begin_tracking();
-    }
+  /// The hypotheses have come down to one: it is the filter.
+  void track_if_one(const std::optional<Ekf>& last) {
+    if (!last) return;
+    ekf_ = *last;
+    begin_tracking();
   }
 
   /// The gyros' rate about the axis when they are a witness here
@@ -374,24 +339,11 @@ class FusedCore final : public FusedEstimator::Impl {
   /// and those left (magnitudes of the one sign) become one filter whose
   /// Gaussian covers them all.
   void settle_sign_by_gyro(int sign) {
-    if (sign == 0 || branch_count_ == 0) return;
-    int kept = 0;
-    for (int b = 0; b < branch_count_; ++b) {
-      if (sign * branches_[b].ekf.rates()(0) < 0.0) continue;
-      if (kept != b) branches_[kept] = branches_[b];
-      ++kept;
-    }
-    if (kept == 0) return;  // every hypothesis against the gyros: leave it to the data
-    branch_count_ = kept;
-    double total = std::exp(branches_[0].log_weight);
-    for (int b = 1; b < branch_count_; ++b) {
-      const double w = std::exp(branches_[b].log_weight);
-      branches_[0].ekf.merge(branches_[b].ekf, total / (total + w));
-      total += w;
-    }
-    ekf_ = branches_[0].ekf;
-    branch_count_ = 0;
-    begin_tracking();
+    if (sign == 0 || branches_.empty()) return;
+    // Every hypothesis against the gyros: nothing is kept, the data decide.
+    const std::optional<Ekf> settled = branches_.keep_sign(sign);
+    if (!settled) return;
+    track_if_one(settled);
     sign_from_gyro_ = true;
   }
 
@@ -418,7 +370,7 @@ class FusedCore final : public FusedEstimator::Impl {
   void restart_acquisition() noexcept {
     phase_ = Phase::kStart;
     still_.reset();
-    branch_count_ = 0;
+    branches_.clear();
     monitor_.reset();
     acq_fresh_ = true;
     sign_from_gyro_ = false;
@@ -506,26 +458,12 @@ class FusedCore final : public FusedEstimator::Impl {
       // magnitude itself, the magnitude's own uncertainty comes on top.
       double magnitude = std::sqrt(std::max(-y(0), 0.0));
       double sigma = magnitude + rest_rate(y1_sigma_total);
-      if (branch_count_ > 0) {
+      if (!branches_.empty()) {
         // The magnitude stays the measured one: each hypothesis integrates
         // alpha, and in a steady spin with calibration residuals that drifts
         // more than its own sigma says. The spread of the hypotheses comes on
         // top, should they disagree by more.
-        double total = 0.0;
-        Rates mean = Rates::Zero();
-        for (int b = 0; b < branch_count_; ++b) {
-          const double w = std::exp(branches_[b].log_weight);
-          total += w;
-          mean += w * branches_[b].ekf.rates();
-        }
-        mean /= total;
-        double spread = 0.0;
-        for (int b = 0; b < branch_count_; ++b) {
-          const Ekf& ekf = branches_[b].ekf;
-          spread += std::exp(branches_[b].log_weight) / total *
-                    (ekf.rate_cov().trace() + (ekf.rates() - mean).squaredNorm());
-        }
-        sigma = std::max(sigma, std::sqrt(spread));
+        sigma = std::max(sigma, std::sqrt(branches_.spread()));
       }
       est.omega = magnitude;
       est.omega_perp = magnitude * frame.e2;
@@ -534,7 +472,7 @@ class FusedCore final : public FusedEstimator::Impl {
       est.alpha_perp = frame.to_body(alpha_frame);
       est.alpha = alpha_frame(1);
       est.flags |= kEstNotConverged;
-      if (magnitude > rest_rate(y1_sigma_total) || branch_count_ > 0) est.flags |= kEstSignUnknown;
+      if (magnitude > rest_rate(y1_sigma_total) || !branches_.empty()) est.flags |= kEstSignUnknown;
     } else {
       const Rates w = ekf_.rates();
       const RateCov P = ekf_.rate_cov();
@@ -586,9 +524,6 @@ class FusedCore final : public FusedEstimator::Impl {
   static constexpr int kMagnitudeNodes = 7;
   static constexpr double kMagnitudeSpanSigmas = 3.0;
   static constexpr int kBranchCount = R == 1 ? 2 * kMagnitudeNodes : 1;
-  static constexpr double kMergeSigmas = 1.0;
-  /// A hypothesis this many times less likely than the best is dropped.
-  static constexpr double kBranchOdds = 1e6;
   /// The consistency monitor's window (consistency_monitor.hpp).
   static constexpr double kConsistencyWindowS = 1.0;
   /// The gyros settle the sign where their rate is this many bias bounds
@@ -599,11 +534,6 @@ class FusedCore final : public FusedEstimator::Impl {
   static constexpr double kGyroScaleTolerance = 0.03;
   static constexpr double kContradictionSigmas = 3.0;
 
-  struct Branch {
-    Ekf ekf;
-    double log_weight = 0.0;  ///< log evidence, the best branch at 0
-  };
-
   EstimatorContext context_;
   FusedConfig config_;
   DifferentialNoise noise_;
@@ -611,8 +541,7 @@ class FusedCore final : public FusedEstimator::Impl {
   RateAcquisition<R> acquisition_;
   bool acq_fresh_ = true;
   Phase phase_ = Phase::kStart;
-  std::array<Branch, kBranchCount> branches_{};
-  int branch_count_ = 0;
+  RateBranches<Ekf, kBranchCount> branches_;
   ConsistencyMonitor monitor_;
   StillnessDetector still_;
   bool sign_from_gyro_ = false;  ///< this filter's sign came from the gyros
@@ -624,39 +553,10 @@ class FusedCore final : public FusedEstimator::Impl {
   int samples_to_update_ = 0;
 };
 
-void check_positive(double value, const char* name, const char* meaning) {
-  if (!(value > 0.0) || !std::isfinite(value)) {
-    throw std::invalid_argument(std::string("fused estimator: ") + name + " = " +
-                                std::to_string(value) + " must be positive and finite (" + meaning +
-                                ")");
-  }
-}
-
 }  // namespace
 
 FusedEstimator::FusedEstimator(const EstimatorContext& context, const FusedConfig& config) {
-  check_positive(config.converged_sigma_radps, "converged_sigma_radps",
-                 "rad/s; the 1-sigma below which the rate counts as converged");
-  check_positive(config.initial_rate_sigma_radps, "initial_rate_sigma_radps",
-                 "rad/s; the 1-sigma of the rate when starting from rest");
-  check_positive(config.rest_rate_sigma_radps, "rest_rate_sigma_radps",
-                 "rad/s; the 1-sigma of the rate pinned to zero at rest");
-  check_positive(config.still_block_s, "still_block_s",
-                 "s; the block length of the stillness test, e.g. 0.1");
-  if (config.still_blocks < 1) {
-    throw std::invalid_argument(
-        "fused estimator: still_blocks = " + std::to_string(config.still_blocks) +
-        " must be at least 1 (blocks of stillness before zero-rate updates)");
-  }
-  check_positive(config.coast_jerk_sigma_radps3, "coast_jerk_sigma_radps3",
-                 "rad/s^3; how fast alpha may change while it is not measured");
-  check_positive(config.gyro_bias_bound_radps, "gyro_bias_bound_radps",
-                 "rad/s; the largest bias the gyros' rate may carry, e.g. 0.35 (20 deg/s)");
-  if (!(config.rate_model_noise >= 0.0) || !std::isfinite(config.rate_model_noise)) {
-    throw std::invalid_argument(
-        "fused estimator: rate_model_noise = " + std::to_string(config.rate_model_noise) +
-        " must be zero or positive, (rad/s)^2/s");
-  }
+  fused_detail::check_fused_config(config);
   if (config.rate_model == RateModel::kFixedAxis) {
     impl_ = std::make_unique<FusedCore<1>>(context, config);
   } else {

@@ -1,10 +1,10 @@
 // The fused estimator's EKF proper (src/estimators/fused.cpp): the rates
 // and the rows of Gt as its state, the centripetal channel as its
 // measurement, updated linearised or, near zero rate, by moment matching over
-// Gauss-Hermite nodes. The branch bookkeeping that drives it is fused.cpp's;
-// the acquisition fit (rate_acquisition.hpp) and the stillness test
-// (stillness_detector.hpp) have files of their own. Private to the
-// estimators.
+// Gauss-Hermite nodes. fused.cpp drives it; the hypotheses about a rate met
+// in motion (rate_branches.hpp), the acquisition fit (rate_acquisition.hpp)
+// and the stillness test (stillness_detector.hpp) have files of their own.
+// Private to the estimators.
 #pragma once
 
 #include <Eigen/Cholesky>

@@ -1,0 +1,139 @@
+// The fused estimator's hypotheses about a rate met in motion
+// (src/estimators/fused.cpp): one filter per hypothesis, each weighed by how
+// well it predicts the centripetal signal, dropped when far less likely than
+// the best, and merged with another when the two describe nearly the same
+// rate. Pure: no I/O, no allocation. Private to the estimators.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+namespace omega::fused_detail {
+
+template <typename Ekf, int kMaxBranches>
+class RateBranches {
+ public:
+  using Rates = typename Ekf::Rates;
+
+  [[nodiscard]] int count() const noexcept { return count_; }
+  [[nodiscard]] bool empty() const noexcept { return count_ == 0; }
+  void clear() noexcept { count_ = 0; }
+
+  /// A new hypothesis, of even weight with the others.
+  void add(const Ekf& ekf) { branches_[static_cast<std::size_t>(count_++)] = Branch{ekf, 0.0}; }
+
+  /// Runs `visit(ekf)` on every hypothesis.
+  template <typename Visit>
+  void for_each(Visit visit) {
+    for (int b = 0; b < count_; ++b) visit(branches_[b].ekf);
+  }
+
+  /// Adds `evidence(ekf)` (a log-likelihood, or nothing) to each
+  /// hypothesis's weight, then drops those kOdds times less likely than the
+  /// best (normalised so that the best is at 0).
+  template <typename Evidence>
+  void weigh(Evidence evidence) {
+    for (int b = 0; b < count_; ++b) {
+      if (const std::optional<double> e = evidence(branches_[b].ekf)) branches_[b].log_weight += *e;
+    }
+    double best = -std::numeric_limits<double>::infinity();
+    for (int b = 0; b < count_; ++b) best = std::max(best, branches_[b].log_weight);
+    int kept = 0;
+    for (int b = 0; b < count_; ++b) {
+      branches_[b].log_weight -= best;
+      if (branches_[b].log_weight > -std::log(kOdds)) {
+        if (kept != b) branches_[kept] = branches_[b];
+        ++kept;
+      }
+    }
+    count_ = kept;
+  }
+
+  /// Hypotheses that now describe nearly the same rate (means within
+  /// kMergeSigmas of their combined sigma) become one, a Gaussian that
+  /// covers both: at a turning point +|w| and -|w| are the same rate, and
+  /// two magnitudes that both still fit are one uncertain magnitude. Rates
+  /// of opposite sign are apart by 2 |w|, so they merge only near zero.
+  /// When one is left it is returned, and the set is empty.
+  std::optional<Ekf> merge_close() {
+    for (int i = 0; i < count_; ++i) {
+      for (int j = count_ - 1; j > i; --j) {
+        Ekf& a = branches_[i].ekf;
+        const Ekf& b = branches_[j].ekf;
+        const double gap = (a.rates() - b.rates()).squaredNorm();
+        if (gap > kMergeSigmas * kMergeSigmas * (a.rate_cov().trace() + b.rate_cov().trace())) {
+          continue;
+        }
+        const double wa = std::exp(branches_[i].log_weight);
+        const double wb = std::exp(branches_[j].log_weight);
+        a.merge(b, wa / (wa + wb));
+        branches_[i].log_weight = std::log(wa + wb);
+        for (int k = j; k + 1 < count_; ++k) branches_[k] = branches_[k + 1];
+        --count_;
+      }
+    }
+    if (count_ != 1) return std::nullopt;
+    count_ = 0;
+    return branches_[0].ekf;
+  }
+
+  /// The sign is known (+1 or -1, of the first rate component): the
+  /// hypotheses of the other sign go and the rest become one filter, whose
+  /// Gaussian covers them all. Nothing changes, and nothing is returned,
+  /// when no hypothesis has that sign.
+  std::optional<Ekf> keep_sign(int sign) {
+    int kept = 0;
+    for (int b = 0; b < count_; ++b) {
+      if (sign * branches_[b].ekf.rates()(0) < 0.0) continue;
+      if (kept != b) branches_[kept] = branches_[b];
+      ++kept;
+    }
+    if (kept == 0) return std::nullopt;
+    count_ = kept;
+    double total = std::exp(branches_[0].log_weight);
+    for (int b = 1; b < count_; ++b) {
+      const double w = std::exp(branches_[b].log_weight);
+      branches_[0].ekf.merge(branches_[b].ekf, total / (total + w));
+      total += w;
+    }
+    count_ = 0;
+    return branches_[0].ekf;
+  }
+
+  /// The variance of the mixture about its mean: each hypothesis's own
+  /// variance and its distance from the weighted mean, by weight.
+  [[nodiscard]] double spread() const {
+    double total = 0.0;
+    Rates mean = Rates::Zero();
+    for (int b = 0; b < count_; ++b) {
+      const double w = std::exp(branches_[b].log_weight);
+      total += w;
+      mean += w * branches_[b].ekf.rates();
+    }
+    mean /= total;
+    double spread = 0.0;
+    for (int b = 0; b < count_; ++b) {
+      const Ekf& ekf = branches_[b].ekf;
+      spread += std::exp(branches_[b].log_weight) / total *
+                (ekf.rate_cov().trace() + (ekf.rates() - mean).squaredNorm());
+    }
+    return spread;
+  }
+
+ private:
+  /// A hypothesis this many times less likely than the best is dropped.
+  static constexpr double kOdds = 1e6;
+  static constexpr double kMergeSigmas = 1.0;
+
+  struct Branch {
+    Ekf ekf;
+    double log_weight = 0.0;  ///< log evidence, the best branch at 0
+  };
+  std::array<Branch, kMaxBranches> branches_{};
+  int count_ = 0;
+};
+
+}  // namespace omega::fused_detail
