@@ -92,12 +92,14 @@ class ChipClock {
   /// tag before the clock is established; 0 with no tag at all).
   [[nodiscard]] double time_ns(std::int64_t index) const noexcept;
   [[nodiscard]] double period_ns() const noexcept;
-  /// The fit's bound on a sample's time at the newest tag (ns); negative
-  /// while the tags contradict each other.
+  /// The fit's bound on a sample's time at the newest tag (ns).
   [[nodiscard]] double bound_ns() const noexcept { return fit_.offset_bound; }
   [[nodiscard]] double half_width_ns() const noexcept { return fit_.half_width; }
   [[nodiscard]] std::size_t tags() const noexcept { return count_; }
   [[nodiscard]] std::uint64_t unmatched_tags() const noexcept { return unmatched_; }
+  /// Tags that no line through the window could meet: the window was then
+  /// emptied down to the newest tag.
+  [[nodiscard]] std::uint64_t contradictions() const noexcept { return contradictions_; }
 
  private:
   static constexpr std::size_t kMaxTags = 512;
@@ -120,6 +122,7 @@ class ChipClock {
   double ref_ns_ = 0.0;         ///< the newest tag's strobe: the fit's time 0
   IntervalLine fit_;
   std::uint64_t unmatched_ = 0;
+  std::uint64_t contradictions_ = 0;
 };
 
 }  // namespace omega

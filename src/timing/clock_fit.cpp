@@ -137,6 +137,15 @@ bool ChipClock::add_tag(std::int64_t index, double rough_ns) noexcept {
   ref_index_ = index;
   ref_ns_ = (*best)[0];
   refit();
+  if (fit_.half_width < 0.0) {
+    // No line meets every tag: a clock that drifted further over the window
+    // than a line allows, or a tag matched to the wrong strobe. The newest
+    // tag is kept and the window refills; waiting for the bad tag to leave
+    // a full window would leave the clock unestablished for seconds.
+    ++contradictions_;
+    count_ = 1;
+    fit_ = IntervalLine{};
+  }
   return true;
 }
 

@@ -1,0 +1,257 @@
+// Pairs from two FIFO streams on clocks 2 % apart, strobed at 100 Hz: every sample of chip 0
+// becomes one pair, chip 1 is interpolated to its instant within the 20 us
+// the FIFO mode promises, time never runs backwards, and a stream that
+// restarts or stops is flagged rather than paired with the wrong samples.
+//
+// Each frame carries its true sample time in accel x (seconds), so the
+// interpolated partner's accel x is the instant its values describe.
+#include "omega/fifo_alignment.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+namespace omega {
+namespace {
+
+constexpr double kAlignPeriodNs = 1e6;         // 1 kHz
+constexpr double kAlignStrobePeriodNs = 10e6;  // 100 Hz
+constexpr MonoNs kStrobeWidthNs = 200'000;
+constexpr MonoNs kReadPeriodNs = 5'000'000;
+constexpr MonoNs kStartNs = 1'000'000'000;
+
+/// One chip sampling on its own clock into a FIFO, strobed on FSYNC.
+struct StreamChip {
+  double phase_ns;  ///< after kStartNs
+  double period_ns;
+  double drift_per_s = 0.0;  ///< relative change of the period per second
+  std::int64_t next = 0;     ///< next sample not yet drained
+  std::uint64_t drained_upto_ns = 0;
+  bool stopped = false;
+  bool fresh = true;  ///< the FIFO was (re)started: the next frames begin a stream
+
+  [[nodiscard]] double at(std::int64_t n) const {
+    // A period that changes linearly in time: t(n) = phase + P n (1 + d P n / 2).
+    const double base = period_ns * static_cast<double>(n);
+    return static_cast<double>(kStartNs) + phase_ns +
+           base * (1.0 + 0.5 * drift_per_s * base * 1e-9);
+  }
+  /// Frames sampled up to `now`, with the FSYNC latch of each.
+  std::vector<FifoFrame> drain(double now, const std::vector<double>& edges) {
+    std::vector<FifoFrame> frames;
+    if (stopped) return frames;
+    while (at(next) <= now) {
+      const double t = at(next);
+      const double previous = next == 0 ? -1e18 : at(next - 1);
+      FifoFrame f;
+      f.si.accel_mps2.x() = t * 1e-9;
+      // The latch: an edge since the previous sample, or the pin still high.
+      for (double edge : edges) {
+        const bool rose_since = edge > previous && edge <= t;
+        const bool still_high = edge <= t && t < edge + static_cast<double>(kStrobeWidthNs);
+        if (rose_since || still_high) f.fsync_tag = 1;
+      }
+      frames.push_back(f);
+      ++next;
+    }
+    return frames;
+  }
+};
+
+struct AlignmentRun {
+  std::vector<AlignedPair> pairs;
+  AlignmentStatus status;
+};
+
+/// Strobes every 50 ms, drains every 5 ms, for `seconds`. `each_drain` may
+/// change the chips between drains.
+template <typename Hook>
+AlignmentRun align(std::array<StreamChip, 2> chips, double seconds, Hook each_drain) {
+  AlignmentConfig config;
+  config.nominal_period_ns = kAlignPeriodNs;
+  FifoAligner aligner(config);
+  AlignmentRun result;
+  std::vector<double> edges;
+  double next_strobe = static_cast<double>(kStartNs) + 7.3e6;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> jitter(0.0, 300e3);
+  std::uniform_real_distribution<double> dither(0.0, kAlignPeriodNs);
+  const auto end = static_cast<MonoNs>(kStartNs + seconds * 1e9);
+  for (MonoNs now = kStartNs; now < end; now += kReadPeriodNs) {
+    while (next_strobe <= static_cast<double>(now)) {
+      // The strobes are dithered over a sample period, so that their edges
+      // fall at every phase of both chips' clocks; the edge is known to
+      // within the write call's 2 us.
+      const double edge = next_strobe + dither(rng);
+      edges.push_back(edge);
+      aligner.add_strobe(static_cast<MonoNs>(edge) - 1'000, static_cast<MonoNs>(edge) + 1'000);
+      next_strobe += kAlignStrobePeriodNs;
+    }
+    each_drain(now, chips);
+    const auto drain_at = static_cast<double>(now) + jitter(rng);  // the reader wakes late
+    for (std::size_t c = 0; c < 2; ++c) {
+      std::vector<FifoFrame> frames = chips[c].drain(drain_at, edges);
+      const bool restarted = chips[c].fresh && !frames.empty();
+      if (restarted) chips[c].fresh = false;
+      aligner.add_batch({.chip = c,
+                         .restarted = restarted,
+                         .done_ns = static_cast<MonoNs>(drain_at) + 150'000,
+                         .frames_left = 0,
+                         .frames = frames});
+    }
+    AlignedPair pair;
+    while (aligner.next_pair(pair)) result.pairs.push_back(pair);
+  }
+  result.status = aligner.status();
+  return result;
+}
+
+AlignmentRun align(std::array<StreamChip, 2> chips, double seconds) {
+  return align(chips, seconds, [](MonoNs, std::array<StreamChip, 2>&) {});
+}
+
+double skew_ns(const AlignedPair& p) {
+  return (p.imu[1].accel_mps2.x() - p.imu[0].accel_mps2.x()) * 1e9;
+}
+
+TEST(FifoAlignment, ClocksTwoPercentApartPairWithinTwentyMicroseconds) {
+  const AlignmentRun r = align(
+      {StreamChip{123'456.0, kAlignPeriodNs * 1.01}, StreamChip{789'012.0, kAlignPeriodNs * 0.99}},
+      20.0);
+  ASSERT_TRUE(r.status.established[0] && r.status.established[1]);
+  double sum2 = 0.0;
+  double worst_time_error = 0.0;
+  std::size_t n = 0;
+  std::size_t unestablished_after_2s = 0;
+  for (const AlignedPair& p : r.pairs) {
+    if (p.t_ns < kStartNs + 2'000'000'000) continue;
+    if (!p.timing_established) {
+      ++unestablished_after_2s;
+      continue;
+    }
+    sum2 += skew_ns(p) * skew_ns(p);
+    worst_time_error = std::max(
+        worst_time_error, std::abs(static_cast<double>(p.t_ns) - p.imu[0].accel_mps2.x() * 1e9));
+    ++n;
+  }
+  ASSERT_GT(n, 15'000u);
+  EXPECT_EQ(unestablished_after_2s, 0u);
+  const double rms = std::sqrt(sum2 / static_cast<double>(n));
+  EXPECT_LT(rms, 20e3) << "RMS skew " << rms << " ns";
+  EXPECT_LT(worst_time_error, 100e3) << "a pair's time is its sample's instant";
+  EXPECT_NEAR(r.status.clock_ratio, 0.99 / 1.01, 1e-5);
+  EXPECT_NEAR(r.status.period_ns[0], kAlignPeriodNs * 1.01, 10.0);
+  EXPECT_GT(r.status.skew_estimate_ns, 0.0);
+  EXPECT_LT(r.status.skew_estimate_ns, 50e3);
+}
+
+TEST(FifoAlignment, EveryChipZeroSampleIsOnePairInOrder) {
+  const AlignmentRun r =
+      align({StreamChip{0.0, kAlignPeriodNs * 1.005}, StreamChip{400'000.0, kAlignPeriodNs}}, 5.0);
+  ASSERT_GT(r.pairs.size(), 4'900u);
+  for (std::size_t i = 1; i < r.pairs.size(); ++i) {
+    ASSERT_EQ(r.pairs[i].index, r.pairs[i - 1].index + 1) << "pair " << i;
+    ASSERT_GT(r.pairs[i].t_ns, r.pairs[i - 1].t_ns) << "pair " << i;
+  }
+  EXPECT_TRUE(r.pairs.front().stream_start);
+  EXPECT_FALSE(r.pairs.front().timing_established) << "no clock is known at the first sample";
+  EXPECT_EQ(r.status.frames_dropped, 0u);
+}
+
+TEST(FifoAlignment, BeforeTheClocksAreFittedPairsAreFlaggedAndWithinAPeriod) {
+  const AlignmentRun r = align(
+      {StreamChip{0.0, kAlignPeriodNs * 1.01}, StreamChip{300'000.0, kAlignPeriodNs * 0.99}}, 3.0);
+  std::size_t unestablished = 0;
+  for (const AlignedPair& p : r.pairs) {
+    if (p.timing_established) break;
+    ++unestablished;
+    if (!p.partner_missing) {
+      EXPECT_LT(std::abs(skew_ns(p)), 1.5 * kAlignPeriodNs);
+    }
+  }
+  // Eight tags at 50 Hz, and a fit within a quarter period: well within a second.
+  EXPECT_GT(unestablished, 100u);
+  EXPECT_LT(unestablished, 1'000u);
+}
+
+TEST(FifoAlignment, AClockThatDriftsStaysAligned) {
+  // 1 % fast, and 4 ppm faster each second: the internal oscillator's
+  // temperature coefficient (PS 6.4: -2 to +1 % over -40 to 85 degC) on a
+  // board warming by a degree a minute.
+  const AlignmentRun r = align(
+      {StreamChip{0.0, kAlignPeriodNs * 0.99, 4e-6}, StreamChip{500'000.0, kAlignPeriodNs}}, 20.0);
+  double sum2 = 0.0;
+  std::size_t n = 0;
+  std::size_t unestablished = 0;
+  for (const AlignedPair& p : r.pairs) {
+    if (p.t_ns < kStartNs + 2'000'000'000) continue;
+    if (!p.timing_established) {
+      ++unestablished;
+      continue;
+    }
+    sum2 += skew_ns(p) * skew_ns(p);
+    ++n;
+  }
+  ASSERT_GT(n, 15'000u);
+  EXPECT_LT(std::sqrt(sum2 / static_cast<double>(n)), 20e3);
+  EXPECT_LT(unestablished, 1'000u) << "a drifting clock is refitted, not lost for long";
+}
+
+TEST(FifoAlignment, AStreamThatRestartsIsFlaggedUntilItsClockIsFittedAgain) {
+  bool restarted = false;
+  const AlignmentRun r =
+      align({StreamChip{0.0, kAlignPeriodNs}, StreamChip{250'000.0, kAlignPeriodNs * 1.01}}, 9.0,
+            [&](MonoNs now, std::array<StreamChip, 2>& chips) {
+              if (!restarted && now >= kStartNs + 3'000'000'000) {
+                // Chip 1's FIFO reset: a new stream, its phase unrelated.
+                chips[1].phase_ns = static_cast<double>(now - kStartNs) + 333'000.0;
+                chips[1].next = 0;
+                chips[1].fresh = true;
+                restarted = true;
+              }
+            });
+  EXPECT_EQ(r.status.restarts[1], 2u);
+  bool flagged_after_restart = false;
+  double sum2 = 0.0;
+  std::size_t n = 0;
+  for (const AlignedPair& p : r.pairs) {
+    if (p.t_ns > kStartNs + 3'000'000'000 && p.t_ns < kStartNs + 3'100'000'000 &&
+        !p.timing_established) {
+      flagged_after_restart = true;
+    }
+    // Once its window is full again (256 tags at 100 Hz).
+    if (p.t_ns > kStartNs + 6'000'000'000 && p.timing_established) {
+      sum2 += skew_ns(p) * skew_ns(p);
+      ++n;
+    }
+  }
+  EXPECT_TRUE(flagged_after_restart);
+  ASSERT_GT(n, 1'000u);
+  EXPECT_LT(std::sqrt(sum2 / static_cast<double>(n)), 20e3);
+}
+
+TEST(FifoAlignment, AChipThatStopsDeliveringDoesNotStallThePairs) {
+  const AlignmentRun r =
+      align({StreamChip{0.0, kAlignPeriodNs}, StreamChip{250'000.0, kAlignPeriodNs}}, 4.0,
+            [](MonoNs now, std::array<StreamChip, 2>& chips) {
+              if (now >= kStartNs + 2'000'000'000) chips[1].stopped = true;
+            });
+  // Chip 0 keeps its cadence: pairs go on, chip 1's values marked missing.
+  ASSERT_GT(r.pairs.size(), 3'500u);
+  std::size_t missing = 0;
+  for (const AlignedPair& p : r.pairs) {
+    if (p.partner_missing) {
+      ++missing;
+      EXPECT_FALSE(p.timing_established);
+      EXPECT_EQ(p.imu[1].accel_mps2.x(), 0.0);
+    }
+  }
+  EXPECT_GT(missing, 1'500u);
+  EXPECT_EQ(r.status.pairs_without_partner, missing);
+}
+
+}  // namespace
+}  // namespace omega
