@@ -44,6 +44,7 @@ WaitResult GpioOutTrigger::wait(Tick& tick, MonoNs timeout_ns) noexcept {
   // The edge happened inside the set call; the middle is the best estimate and
   // waiting from `after` guarantees the configured width.
   tick.t_ns = before + (after - before) / 2;
+  tick.uncertainty_ns = (after - before + 1) / 2;
   clock.sleep_until(after + pulse_width_);
   if (!line_->set(false)) {
     ++strobe_failures_;

@@ -17,6 +17,9 @@ struct Tick {
   std::uint64_t index = 0;   ///< counts every tick the trigger produced, missed ones included
   MonoNs t_ns = 0;           ///< CLOCK_MONOTONIC time of the strobe or edge
   std::uint64_t missed = 0;  ///< ticks lost since the previous one returned by wait()
+  /// The edge lies within t_ns +- this, as far as the trigger knows (gpio-out:
+  /// half the set call; 0 where it has no better idea than t_ns).
+  MonoNs uncertainty_ns = 0;
 };
 
 enum class TriggerMode : std::uint8_t {

@@ -74,6 +74,36 @@ TEST(TimerTrigger, TicksOnePeriodApartFromTheFirstWait) {
   }
 }
 
+TEST(TimerTrigger, ADitheredTickFallsWithinTheDitherAfterItsDeadlineAndIsNotMissed) {
+  ManualClock clock(kStart);
+  constexpr MonoNs kDither = 1 * kMs;
+  TimerTrigger trigger(clock, {.period_ns = 5 * kMs, .dither_ns = kDither});
+  std::vector<MonoNs> offsets;
+  double sum = 0.0;
+  for (std::uint64_t k = 0; k < 400; ++k) {
+    Tick tick;
+    // Waits that end before the dithered tick: timeouts, never a miss.
+    while (trigger.wait(tick, 300 * kUs) == WaitResult::kTimeout) {
+    }
+    ASSERT_EQ(tick.index, k);
+    ASSERT_EQ(tick.missed, 0u);
+    const MonoNs offset = tick.t_ns - (kStart + static_cast<MonoNs>(k + 1) * 5 * kMs);
+    ASSERT_GE(offset, 0);
+    ASSERT_LT(offset, kDither);
+    offsets.push_back(offset);
+    sum += static_cast<double>(offset);
+  }
+  // Spread over the span (mean half of it), and the same in every run.
+  EXPECT_NEAR(sum / 400.0, 0.5 * kDither, 0.05 * kDither);
+  ManualClock again(kStart);
+  TimerTrigger twin(again, {.period_ns = 5 * kMs, .dither_ns = kDither});
+  Tick tick;
+  ASSERT_EQ(twin.wait(tick, 10 * kMs), WaitResult::kTick);
+  EXPECT_EQ(tick.t_ns - (kStart + 5 * kMs), offsets[0]);
+  EXPECT_THROW(TimerTrigger(clock, {.period_ns = 5 * kMs, .dither_ns = 5 * kMs}),
+               std::invalid_argument);
+}
+
 TEST(TimerTrigger, APastDeadlineCountsMissedTicksInsteadOfBursting) {
   ManualClock clock(kStart);
   TimerTrigger trigger(clock, {.period_ns = kMs});
