@@ -4,7 +4,8 @@
 # One static library per part, linked to what it uses, so that each part's
 # dependencies (libi2c, libgpiod, the other parts) stand in the build as they
 # stand in the code: clock; i2c (clock, libi2c); gpio (clock, libgpiod);
-# acquisition (clock, gpio's Trigger); mpu9150 (i2c, acquisition's Sensor).
+# acquisition (clock, gpio's Trigger); mpu9150 (i2c, acquisition's Sensor);
+# fifo_acquisition (mpu9150's FIFO drain, the core's clock fit and alignment).
 # omega_drivers is all of them, for the services and the tests.
 function(omega_driver_part name)
   add_library(${name} STATIC)
@@ -22,15 +23,17 @@ omega_driver_part(omega_i2c)
 omega_driver_part(omega_gpio)
 omega_driver_part(omega_acquisition)
 omega_driver_part(omega_mpu9150)
+omega_driver_part(omega_fifo_acquisition)
 target_link_libraries(omega_i2c PUBLIC omega_clock omega_posix PRIVATE omega::i2c)
 target_link_libraries(omega_gpio PUBLIC omega_clock omega_posix Threads::Threads
                                  PRIVATE PkgConfig::GPIODCXX)
 target_link_libraries(omega_acquisition PUBLIC omega_clock omega_gpio)
 target_link_libraries(omega_mpu9150 PUBLIC omega_i2c omega_acquisition)
+target_link_libraries(omega_fifo_acquisition PUBLIC omega_mpu9150 omega_timing)
 
 add_library(omega_drivers INTERFACE)
 target_link_libraries(omega_drivers INTERFACE omega_clock omega_i2c omega_gpio omega_acquisition
-                                              omega_mpu9150 omega_posix)
+                                              omega_mpu9150 omega_fifo_acquisition omega_posix)
 
 add_subdirectory(clock)
 add_subdirectory(i2c)

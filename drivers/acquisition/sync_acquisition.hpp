@@ -88,15 +88,25 @@ struct AcquisitionCounters {
   DurationStats tick_interval_error;
 };
 
-class SyncAcquisition {
+/// Where the sampling thread gets its pairs: one strobe and two reads per
+/// pair (SyncAcquisition), or both chips' FIFOs aligned (FifoAcquisition).
+class PairSource {
+ public:
+  virtual ~PairSource() = default;
+  /// Fills `out` with the next pair (kPair), or says why not.
+  virtual AcquireResult next(SamplePair& out) noexcept = 0;
+  [[nodiscard]] virtual AcquisitionCounters counters() const noexcept = 0;
+};
+
+class SyncAcquisition final : public PairSource {
  public:
   /// Throws std::invalid_argument for a configuration that cannot work, naming the fix.
   SyncAcquisition(Trigger& trigger, Sensor& first, Sensor& second, Clock& clock,
                   AcquisitionConfig config);
 
   /// Waits for the next tick and fills `out` (kPair), or says why not.
-  AcquireResult next(SamplePair& out) noexcept;
-  [[nodiscard]] AcquisitionCounters counters() const noexcept;
+  AcquireResult next(SamplePair& out) noexcept override;
+  [[nodiscard]] AcquisitionCounters counters() const noexcept override;
   [[nodiscard]] const AcquisitionConfig& config() const noexcept { return config_; }
 
  private:

@@ -12,7 +12,7 @@
 // after construction.
 //
 // Before both clocks are established (at start, after a FIFO restart), a
-// sample's time is its drain's end less the frames queued after it, and the
+// sample's time is when its drain read the count, less the frames after it, and the
 // second chip's nearest sample is taken: such pairs are marked
 // `timing_established = false` and may be skewed by about one sample period.
 #pragma once
@@ -39,7 +39,9 @@ struct FifoFrame {
 struct FifoBatch {
   std::size_t chip = 0;    ///< 0 or 1; chip 0's samples set the pairs' grid
   bool restarted = false;  ///< these frames begin a new stream (FIFO reset, samples lost)
-  MonoNs done_ns = 0;      ///< when the drain's last transfer ended
+  /// When FIFO_COUNT was read: the newest frame it counted was sampled
+  /// within a sample period before.
+  MonoNs counted_ns = 0;
   /// Whole frames still in the FIFO after this drain (newer than these).
   std::size_t frames_left = 0;
   std::span<const FifoFrame> frames;

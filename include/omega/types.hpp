@@ -52,6 +52,10 @@ enum PairFlag : std::uint32_t {
   /// The time since the previous tick was off its nominal period (times the
   /// ticks lost between) by more than a quarter period: a trigger that jitters.
   kPairIrregularTick = 1u << 6,
+  /// FIFO acquisition: the chips' clocks are not yet fitted to the strobes
+  /// (at start, after a FIFO restart), so the two values of the pair may be
+  /// up to about a sample period apart in time.
+  kPairTimingUnsettled = 1u << 7,
 };
 
 /// Both sensors' readings for one trigger tick.

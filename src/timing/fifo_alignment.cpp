@@ -74,9 +74,9 @@ void FifoAligner::add_batch(const FifoBatch& batch) noexcept {
   const std::size_t n = batch.frames.size();
   for (std::size_t i = 0; i < n; ++i) {
     const FifoFrame& frame = batch.frames[i];
-    // The newest frame drained was sampled up to a period before the drain
-    // began; older ones a period apart before it.
-    const double rough_ns = static_cast<double>(batch.done_ns) -
+    // The newest frame counted was sampled up to a period before the count
+    // was read; older ones a period apart before it.
+    const double rough_ns = static_cast<double>(batch.counted_ns) -
                             (static_cast<double>(n - 1 - i + batch.frames_left) + 0.5) * period;
     const bool tag = frame.fsync_tag != 0;
     // A strobe tags the first sample after its edge, and the next one too
@@ -104,7 +104,17 @@ bool FifoAligner::next_pair(AlignedPair& out) noexcept {
   Stream& first = streams_[0];
   Stream& second = streams_[1];
   if (first.frames.size() == 0) return false;
-  const Stored& sample = first.frames.at(0);
+  const Stored* head = &first.frames.at(0);
+  // Chip 0's samples from before chip 1's first stream began pair with
+  // nothing: at the start they are not pairs yet, only frames dropped.
+  while (pairs_ == 0 && second.frames.size() > 0 &&
+         time_of(second, second.frames.at(0)) - time_of(first, *head) > config_.nominal_period_ns) {
+    first.frames.pop();
+    ++first.dropped;
+    if (first.frames.size() == 0) return false;
+    head = &first.frames.at(0);
+  }
+  const Stored& sample = *head;
   const double t = time_of(first, sample);
 
   // Chip 1's samples older than the one just before t are of no more use.

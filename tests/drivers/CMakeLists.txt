@@ -6,4 +6,5 @@ omega_add_gtest(gpio_libgpiod_test SOURCES gpio_libgpiod_test.cpp LIBS omega_gpi
 target_compile_definitions(gpio_libgpiod_test PRIVATE OMEGA_EXPECTED_GPIOD_VERSION="${GPIODCXX_VERSION}")
 omega_add_gtest(acquisition_test SOURCES acquisition_test.cpp LIBS omega_acquisition omega_test_allocation_counter)
 omega_add_gtest(acquisition_fake_chips_test SOURCES acquisition_fake_chips_test.cpp LIBS omega_mpu9150)
+omega_add_gtest(acquisition_fifo_test SOURCES acquisition_fifo_test.cpp LIBS omega_fifo_acquisition)
 omega_add_gtest(unique_fd_test SOURCES unique_fd_test.cpp LIBS omega_posix)

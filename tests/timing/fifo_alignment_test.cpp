@@ -1,4 +1,4 @@
-// Pairs from two FIFO streams on clocks 2 % apart, strobed at 100 Hz: every sample of chip 0
+// Pairs from two FIFO streams on clocks 2 % apart, strobed at 200 Hz: every sample of chip 0
 // becomes one pair, chip 1 is interpolated to its instant within the 20 us
 // the FIFO mode promises, time never runs backwards, and a stream that
 // restarts or stops is flagged rather than paired with the wrong samples.
@@ -17,8 +17,8 @@
 namespace omega {
 namespace {
 
-constexpr double kAlignPeriodNs = 1e6;         // 1 kHz
-constexpr double kAlignStrobePeriodNs = 10e6;  // 100 Hz
+constexpr double kAlignPeriodNs = 1e6;        // 1 kHz
+constexpr double kAlignStrobePeriodNs = 5e6;  // a strobe at every read
 constexpr MonoNs kStrobeWidthNs = 200'000;
 constexpr MonoNs kReadPeriodNs = 5'000'000;
 constexpr MonoNs kStartNs = 1'000'000'000;
@@ -66,7 +66,7 @@ struct AlignmentRun {
   AlignmentStatus status;
 };
 
-/// Strobes every 50 ms, drains every 5 ms, for `seconds`. `each_drain` may
+/// Strobes (dithered over a sample period) and drains every 5 ms, for `seconds`. `each_drain` may
 /// change the chips between drains.
 template <typename Hook>
 AlignmentRun align(std::array<StreamChip, 2> chips, double seconds, Hook each_drain) {
@@ -98,7 +98,7 @@ AlignmentRun align(std::array<StreamChip, 2> chips, double seconds, Hook each_dr
       if (restarted) chips[c].fresh = false;
       aligner.add_batch({.chip = c,
                          .restarted = restarted,
-                         .done_ns = static_cast<MonoNs>(drain_at) + 150'000,
+                         .counted_ns = static_cast<MonoNs>(drain_at) + 50'000,
                          .frames_left = 0,
                          .frames = frames});
     }
@@ -119,7 +119,7 @@ double skew_ns(const AlignedPair& p) {
 
 TEST(FifoAlignment, ClocksTwoPercentApartPairWithinTwentyMicroseconds) {
   const AlignmentRun r = align(
-      {StreamChip{123'456.0, kAlignPeriodNs * 1.01}, StreamChip{789'012.0, kAlignPeriodNs * 0.99}},
+      {StreamChip{123'456.0, kAlignPeriodNs * 0.99}, StreamChip{789'012.0, kAlignPeriodNs * 1.01}},
       20.0);
   ASSERT_TRUE(r.status.established[0] && r.status.established[1]);
   double sum2 = 0.0;
@@ -142,8 +142,8 @@ TEST(FifoAlignment, ClocksTwoPercentApartPairWithinTwentyMicroseconds) {
   const double rms = std::sqrt(sum2 / static_cast<double>(n));
   EXPECT_LT(rms, 20e3) << "RMS skew " << rms << " ns";
   EXPECT_LT(worst_time_error, 100e3) << "a pair's time is its sample's instant";
-  EXPECT_NEAR(r.status.clock_ratio, 0.99 / 1.01, 1e-5);
-  EXPECT_NEAR(r.status.period_ns[0], kAlignPeriodNs * 1.01, 10.0);
+  EXPECT_NEAR(r.status.clock_ratio, 1.01 / 0.99, 1e-5);
+  EXPECT_NEAR(r.status.period_ns[0], kAlignPeriodNs * 0.99, 10.0);
   EXPECT_GT(r.status.skew_estimate_ns, 0.0);
   EXPECT_LT(r.status.skew_estimate_ns, 50e3);
 }
@@ -158,7 +158,8 @@ TEST(FifoAlignment, EveryChipZeroSampleIsOnePairInOrder) {
   }
   EXPECT_TRUE(r.pairs.front().stream_start);
   EXPECT_FALSE(r.pairs.front().timing_established) << "no clock is known at the first sample";
-  EXPECT_EQ(r.status.frames_dropped, 0u);
+  // Only chip 0's first sample, taken before chip 1's stream began.
+  EXPECT_LE(r.status.frames_dropped, 1u);
 }
 
 TEST(FifoAlignment, BeforeTheClocksAreFittedPairsAreFlaggedAndWithinAPeriod) {
@@ -172,9 +173,9 @@ TEST(FifoAlignment, BeforeTheClocksAreFittedPairsAreFlaggedAndWithinAPeriod) {
       EXPECT_LT(std::abs(skew_ns(p)), 1.5 * kAlignPeriodNs);
     }
   }
-  // Eight tags at 50 Hz, and a fit within a quarter period: well within a second.
-  EXPECT_GT(unestablished, 100u);
-  EXPECT_LT(unestablished, 1'000u);
+  // At least eight tags at 200 Hz (40 ms), and a fit within a quarter period.
+  EXPECT_GT(unestablished, 40u);
+  EXPECT_LT(unestablished, 500u);
 }
 
 TEST(FifoAlignment, AClockThatDriftsStaysAligned) {
@@ -222,7 +223,7 @@ TEST(FifoAlignment, AStreamThatRestartsIsFlaggedUntilItsClockIsFittedAgain) {
         !p.timing_established) {
       flagged_after_restart = true;
     }
-    // Once its window is full again (256 tags at 100 Hz).
+    // Once its window is full again (256 tags at 200 Hz: 1.3 s).
     if (p.t_ns > kStartNs + 6'000'000'000 && p.timing_established) {
       sum2 += skew_ns(p) * skew_ns(p);
       ++n;

@@ -1,0 +1,243 @@
+#include "acquisition/fifo_acquisition.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "mpu9150/mpu9150_registers.hpp"
+
+namespace omega {
+namespace {
+
+/// Frames one drain can take: a whole FIFO of the smallest frame (the
+/// accelerometer alone, 6 bytes).
+constexpr std::size_t kFramesPerDrain = mpu9150::kFifoBytes / 6 + 1;
+/// A drain that leaves frames behind (its output was full) goes again, this
+/// many times at most, so that one read period's work stays bounded.
+constexpr int kDrainsPerRead = 4;
+
+}  // namespace
+
+void validate(const FifoAcquisitionConfig& config) {
+  const double period = config.alignment.nominal_period_ns;
+  if (!(period > 0.0)) {
+    throw std::invalid_argument("FIFO acquisition needs the chips' sample period (> 0)");
+  }
+  if (config.read_period_ns < 1'000'000 || config.read_period_ns > 50'000'000) {
+    throw std::invalid_argument("[acquisition] read_period_ms = " +
+                                std::to_string(static_cast<double>(config.read_period_ns) * 1e-6) +
+                                " is outside 1 to 50 ms: shorter wakes the host for nothing, "
+                                "longer comes near the 72 ms a full FIFO holds at 1 kHz");
+  }
+  if (config.edge_latency_ns < 0 || config.stall_timeout_ns <= config.read_period_ns) {
+    throw std::invalid_argument(
+        "FIFO acquisition: the edge latency must not be negative and the stall timeout must "
+        "exceed the read period");
+  }
+}
+
+FifoAcquisition::FifoAcquisition(Trigger& trigger, Mpu9150& first, Mpu9150& second, Clock& clock,
+                                 FifoAcquisitionConfig config)
+    : trigger_(trigger),
+      chips_{&first, &second},
+      clock_(clock),
+      config_(config),
+      aligner_(config.alignment),
+      reads_(kFramesPerDrain),
+      frames_(kFramesPerDrain) {
+  validate(config_);
+  for (const Mpu9150* chip : chips_) {
+    if (!chip->config().fifo) {
+      throw std::invalid_argument(
+          "FIFO acquisition needs both chips configured to fill their FIFOs (Mpu9150Config::fifo)");
+    }
+  }
+}
+
+bool FifoAcquisition::wait_for_read() noexcept {
+  if (config_.read_on_tick) {
+    for (;;) {
+      Tick tick;
+      switch (trigger_.wait(tick, config_.stall_timeout_ns)) {
+        case WaitResult::kStopped: return false;
+        case WaitResult::kTimeout: bump(timeouts_); return true;
+        case WaitResult::kError: bump(trigger_errors_); continue;
+        case WaitResult::kTick: break;
+      }
+      bump(ticks_);
+      if (tick.missed > 0) bump(late_wakeups_, tick.missed);
+      add_strobe(tick);
+      bump(wakeups_);
+      return true;
+    }
+  }
+  MonoNs now = clock_.now();
+  if (next_read_ns_ == 0) next_read_ns_ = now + config_.read_period_ns;
+  while (now < next_read_ns_) {
+    Tick tick;
+    const WaitResult result = trigger_.wait(tick, next_read_ns_ - now);
+    if (result == WaitResult::kStopped) return false;
+    if (result == WaitResult::kTick) {
+      bump(ticks_);
+      add_strobe(tick);
+    } else if (result == WaitResult::kError) {
+      bump(trigger_errors_);
+    } else {
+      break;  // the read's deadline
+    }
+    now = clock_.now();
+  }
+  now = clock_.now();
+  next_read_ns_ += config_.read_period_ns;
+  if (next_read_ns_ <= now) {
+    // A whole period late (a stalled host): the FIFOs held the samples; the
+    // reads go on from now rather than running back to back to catch up.
+    bump(late_wakeups_);
+    next_read_ns_ = now + config_.read_period_ns;
+  }
+  bump(wakeups_);
+  return true;
+}
+
+void FifoAcquisition::add_strobe(const Tick& tick) noexcept {
+  // The edge: the trigger's own uncertainty either side, and a kernel
+  // stamp's latency before it.
+  aligner_.add_strobe(tick.t_ns - tick.uncertainty_ns - config_.edge_latency_ns,
+                      tick.t_ns + tick.uncertainty_ns);
+}
+
+void FifoAcquisition::drain(std::size_t chip) noexcept {
+  Mpu9150& imu = *chips_[chip];
+  for (int round = 0; round < kDrainsPerRead; ++round) {
+    const FifoDrain d = imu.read_fifo(reads_);
+    switch (d.status) {
+      case FifoDrainStatus::kOk:
+      case FifoDrainStatus::kRestarted: break;
+      case FifoDrainStatus::kOverflow: bump(overflows_[chip]); break;
+      case FifoDrainStatus::kMisaligned: bump(misaligned_[chip]); break;
+      case FifoDrainStatus::kFailed: bump(read_failures_[chip]); break;
+      case FifoDrainStatus::kNotReady:
+      case FifoDrainStatus::kNotFilling: bump(not_ready_[chip]); break;
+    }
+    if (d.frames == 0) {
+      // The recovery (a reset, a reconfiguration) advances by one step per read.
+      if (d.status != FifoDrainStatus::kOk) imu.service();
+      return;
+    }
+    const bool restarted = d.status == FifoDrainStatus::kRestarted;
+    if (restarted) {
+      if (started_[chip]) {
+        bump(restarts_[chip]);
+        bump(recoveries_);
+      }
+      started_[chip] = true;
+    }
+    for (std::size_t i = 0; i < d.frames; ++i) {
+      frames_[i] = FifoFrame{reads_[i].raw, reads_[i].si, reads_[i].fsync_tag};
+    }
+    aligner_.add_batch({.chip = chip,
+                        .restarted = restarted,
+                        .counted_ns = d.count_read_ns,
+                        .frames_left = d.frames_left,
+                        .frames = std::span<const FifoFrame>(frames_.data(), d.frames)});
+    bump(frames_drained_[chip], d.frames);
+    drained_ns_[chip] = d.done_ns;
+    last_frame_ns_ = d.done_ns;
+    if (d.frames_left == 0) break;
+  }
+  imu.service();
+}
+
+void FifoAcquisition::fill(const AlignedPair& aligned, SamplePair& out) noexcept {
+  out = SamplePair{};
+  out.seq = next_seq_++;
+  out.tick_ns = aligned.t_ns;
+  out.read_done_ns = drained_ns_;
+  out.fsync_tag = aligned.fsync_tag;
+  out.raw = aligned.raw;
+  out.imu = aligned.imu;
+  std::uint32_t flags = aligned.timing_established ? kPairHardwareSync : kPairTimingUnsettled;
+  if (out.seq > 0) {
+    // Within a stream the indices count the samples; across a restart only
+    // the times can tell how many were lost.
+    std::int64_t lost = aligned.index - previous_index_ - 1;
+    if (aligned.stream_start) {
+      const double steps = static_cast<double>(aligned.t_ns - previous_pair_ns_) /
+                           config_.alignment.nominal_period_ns;
+      lost = std::max<std::int64_t>(1, std::llround(steps) - 1);
+    }
+    if (lost > 0) {
+      flags |= kPairAfterMissedTick;
+      bump(missed_, static_cast<std::uint64_t>(lost));
+    }
+  }
+  previous_pair_ns_ = aligned.t_ns;
+  previous_index_ = aligned.index;
+  if (aligned.partner_missing) {
+    flags |= kPairSensorFault;
+    bump(sensor_faults_);
+  }
+  if (aligned.stream_start && out.seq > 0) flags |= kPairSensorRecovered;
+  if (aligned.stream_start && out.seq == 0) flags &= ~kPairAfterMissedTick;
+  out.flags = flags;
+  bump(pairs_);
+}
+
+AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
+  if (!streams_started_) {
+    // The chips were brought up one after the other: the first one's FIFO
+    // has been filling (and may have overflowed) while the second reset.
+    // Both streams start here, together.
+    for (Mpu9150* chip : chips_) (void)chip->restart_fifo();
+    streams_started_ = true;
+  }
+  AlignedPair aligned;
+  while (!aligner_.next_pair(aligned)) {
+    if (!wait_for_read()) return AcquireResult::kStopped;
+    drain(0);
+    drain(1);
+    if (last_frame_ns_ == 0) last_frame_ns_ = clock_.now();
+    if (clock_.now() - last_frame_ns_ > config_.stall_timeout_ns) {
+      bump(timeouts_);
+      last_frame_ns_ = clock_.now();
+      return AcquireResult::kTimeout;
+    }
+  }
+  fill(aligned, out);
+  return AcquireResult::kPair;
+}
+
+AcquisitionCounters FifoAcquisition::counters() const noexcept {
+  auto get = [](const Counter& c) { return c.load(std::memory_order_relaxed); };
+  AcquisitionCounters c;
+  c.ticks = get(ticks_);
+  c.pairs = get(pairs_);
+  c.missed_ticks = get(missed_);
+  c.sensor_faults = get(sensor_faults_);
+  c.recoveries = get(recoveries_);
+  c.timeouts = get(timeouts_);
+  c.trigger_errors = get(trigger_errors_);
+  for (std::size_t i = 0; i < 2; ++i) {
+    c.read_failures[i] = get(read_failures_[i]);
+    c.not_ready[i] = get(not_ready_[i]);
+  }
+  return c;
+}
+
+FifoReaderCounters FifoAcquisition::reader_counters() const noexcept {
+  auto get = [](const Counter& c) { return c.load(std::memory_order_relaxed); };
+  FifoReaderCounters c;
+  c.wakeups = get(wakeups_);
+  c.late_wakeups = get(late_wakeups_);
+  c.strobes = get(ticks_);
+  for (std::size_t i = 0; i < 2; ++i) {
+    c.frames[i] = get(frames_drained_[i]);
+    c.overflows[i] = get(overflows_[i]);
+    c.misaligned[i] = get(misaligned_[i]);
+    c.restarts[i] = get(restarts_[i]);
+  }
+  return c;
+}
+
+}  // namespace omega

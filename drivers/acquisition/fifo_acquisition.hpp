@@ -1,0 +1,132 @@
+// FIFO acquisition: both chips sample on their own clocks into their FIFOs;
+// a reader wakes every read period, drains both, and the core's FifoAligner
+// turns the two streams into pairs on chip 0's sample grid.
+//
+// The reader waits on the trigger, which strobes FSYNC at each read (gpio-
+// out, dithered over a sample period), or reports the edges of a strobe made
+// elsewhere between reads (gpio-in: a PWM output looped back). Each strobe
+// is latched into one sample of each FIFO; the aligner fits each chip's
+// clock from those tags against the strobes' times.
+//
+// Flags on the pairs (omega/types.hpp):
+//  kPairHardwareSync     the chips' clocks are fitted: both values of the
+//                        pair describe chip 0's sample instant.
+//  kPairTimingUnsettled  not yet fitted (start, FIFO restart): the values
+//                        may be a sample period apart.
+//  kPairAfterMissedTick  chip 0's samples were lost before this one (a FIFO
+//                        that overflowed or a drain that failed).
+//  kPairSensorFault      chip 1 had no sample near this instant.
+//  kPairSensorRecovered  chip 0's first sample after its FIFO restarted.
+//
+// next() hands out the pairs of the last drain, one per call, and drains
+// again only when they are gone: one wake-up per read period, not per pair.
+// It does not allocate, lock or throw.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "acquisition/sync_acquisition.hpp"
+#include "clock/clock.hpp"
+#include "gpio/trigger.hpp"
+#include "mpu9150/mpu9150.hpp"
+#include "omega/fifo_alignment.hpp"
+
+namespace omega {
+
+struct FifoAcquisitionConfig {
+  MonoNs read_period_ns = 5'000'000;  ///< how often both FIFOs are drained
+  /// true (gpio-out): every tick is a read. The trigger strobes, then both
+  /// FIFOs are drained, one wake-up for both; its period is the read period.
+  /// A strobe on a schedule of its own would wait for the drains to end
+  /// whenever it fell due inside one, and drains fill most of a busy bus's
+  /// time: its edges would pile up where drains end, at phases that sweep
+  /// the chips' clocks slowly, and bias the clock fits (25 us at 1 kHz).
+  /// false (gpio-in): reads on their own deadlines; the edges made elsewhere
+  /// wait in the kernel with their timestamps meanwhile.
+  bool read_on_tick = false;
+  /// The alignment; nominal_period_ns is the chips' configured sample period.
+  AlignmentConfig alignment;
+  /// How long after the edge the trigger's time may be (gpio-in: the
+  /// kernel stamps an edge in its interrupt handler, after the edge).
+  MonoNs edge_latency_ns = 0;
+  /// No drain brought a frame for this long: next() returns kTimeout.
+  MonoNs stall_timeout_ns = 1'000'000'000;
+};
+
+/// Throws std::invalid_argument for a configuration that cannot work, naming the fix.
+void validate(const FifoAcquisitionConfig& config);
+
+/// What the FIFO reader did, beside the pair counters.
+struct FifoReaderCounters {
+  std::uint64_t wakeups = 0;  ///< read periods served (each drains both chips)
+  std::uint64_t late_wakeups = 0;  ///< reads that began a whole read period late
+  std::uint64_t strobes = 0;       ///< strobe edges given to the aligner
+  std::array<std::uint64_t, 2> frames{};
+  std::array<std::uint64_t, 2> overflows{};   ///< drains that found the FIFO full
+  std::array<std::uint64_t, 2> misaligned{};  ///< drains whose count was not whole frames
+  std::array<std::uint64_t, 2> restarts{};    ///< streams begun again (the first excluded)
+};
+
+class FifoAcquisition final : public PairSource {
+ public:
+  /// Both drivers must be configured with Mpu9150Config::fifo. Throws
+  /// std::invalid_argument for a bad configuration.
+  FifoAcquisition(Trigger& trigger, Mpu9150& first, Mpu9150& second, Clock& clock,
+                  FifoAcquisitionConfig config);
+
+  AcquireResult next(SamplePair& out) noexcept override;
+  [[nodiscard]] AcquisitionCounters counters() const noexcept override;
+  /// The sampling thread only (the aligner is not shared).
+  [[nodiscard]] AlignmentStatus alignment() const noexcept { return aligner_.status(); }
+  [[nodiscard]] FifoReaderCounters reader_counters() const noexcept;
+  [[nodiscard]] const FifoAcquisitionConfig& config() const noexcept { return config_; }
+
+ private:
+  using Counter = std::atomic<std::uint64_t>;
+  static void bump(Counter& counter, std::uint64_t n = 1) noexcept {
+    counter.store(counter.load(std::memory_order_relaxed) + n, std::memory_order_relaxed);
+  }
+  /// Waits to the next read, giving the aligner every strobe on the way.
+  /// False when the trigger was stopped.
+  bool wait_for_read() noexcept;
+  void add_strobe(const Tick& tick) noexcept;
+  void drain(std::size_t chip) noexcept;
+  void fill(const AlignedPair& aligned, SamplePair& out) noexcept;
+
+  Trigger& trigger_;
+  std::array<Mpu9150*, 2> chips_;
+  Clock& clock_;
+  FifoAcquisitionConfig config_;
+  FifoAligner aligner_;
+  std::vector<SensorRead> reads_;
+  std::vector<FifoFrame> frames_;
+  MonoNs next_read_ns_ = 0;
+  MonoNs last_frame_ns_ = 0;
+  std::array<MonoNs, 2> drained_ns_{};
+  std::uint64_t next_seq_ = 0;
+  MonoNs previous_pair_ns_ = 0;
+  std::int64_t previous_index_ = -1;
+  std::array<bool, 2> started_{};
+  bool streams_started_ = false;
+
+  Counter ticks_{0};
+  Counter pairs_{0};
+  Counter missed_{0};
+  Counter sensor_faults_{0};
+  Counter recoveries_{0};
+  Counter timeouts_{0};
+  Counter trigger_errors_{0};
+  std::array<Counter, 2> read_failures_{};
+  std::array<Counter, 2> not_ready_{};
+  Counter wakeups_{0};
+  Counter late_wakeups_{0};
+  std::array<Counter, 2> frames_drained_{};
+  std::array<Counter, 2> overflows_{};
+  std::array<Counter, 2> misaligned_{};
+  std::array<Counter, 2> restarts_{};
+};
+
+}  // namespace omega

@@ -1,0 +1,210 @@
+// FIFO acquisition on the whole simulated chain: the gpio-out trigger strobes
+// two FakeMpu9150s whose clocks are 1 % fast and 1 % slow, the Mpu9150
+// drivers drain their FIFOs over a timed 400 kHz FakeI2cBus every 5 ms, and
+// the core's aligner pairs them, all on a ManualClock.
+//
+// Each chip's accelerometer x counts the time in microseconds, so a pair's
+// two values tell the instants they describe: the skew is measured against
+// the chips' truth, not against the aligner's own estimate.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "acquisition/fifo_acquisition.hpp"
+#include "clock/clock.hpp"
+#include "gpio/fake_gpio.hpp"
+#include "gpio/gpio_out_trigger.hpp"
+#include "i2c/fake_i2c_bus.hpp"
+#include "mpu9150/fake_mpu9150.hpp"
+#include "mpu9150/mpu9150.hpp"
+#include "omega/imu_source.hpp"
+
+namespace omega {
+namespace {
+
+constexpr MonoNs kFifoStart = 1'000'000'000;
+constexpr MonoNs kSamplePeriod = 1'000'000;   // 1 kHz
+constexpr MonoNs kStrobePeriod = 5'000'000;  // a strobe and a read every 5 ms
+constexpr std::int64_t kCodeWrapUs = 30'000;  // counts: below 4 g at 8192 per g
+
+/// Accelerometer x counts the microseconds (mod 30 ms): 8192 counts per g.
+class MicrosecondCode final : public ImuSignalSource {
+ public:
+  ImuSample sample(MonoNs t) override {
+    ImuSample s;
+    const auto code = static_cast<double>((t / 1'000) % kCodeWrapUs);
+    s.accel_mps2 = Vec3(code * kStandardGravity / 8192.0, 0.0, kStandardGravity);
+    s.temperature_c = 25.0;
+    return s;
+  }
+};
+
+double code_us(const ImuSample& s) {
+  return s.accel_mps2.x() * 8192.0 / kStandardGravity;
+}
+
+Mpu9150Config fifo_config(std::uint8_t address) {
+  Mpu9150Config c;
+  c.address = address;
+  c.fifo = true;
+  c.sample_rate_div = 0;
+  c.dlpf_cfg = 1;
+  c.accel_range = AccelRange::k4g;
+  c.fsync_channel = FsyncChannel::kTempOutL;
+  return c;
+}
+
+FakeMpu9150Options clock_error(double ppm) {
+  FakeMpu9150Options o;
+  o.clock_error_ppm = ppm;
+  return o;
+}
+
+struct FifoRig {
+  FifoRig(double ppm_a, double ppm_b)
+      : chip_a(clock, &source_a, clock_error(ppm_a)),
+        chip_b(clock, &source_b, clock_error(ppm_b)),
+        imu_a(bus, clock, fifo_config(0x68)),
+        imu_b(bus, clock, fifo_config(0x69)) {
+    bus.set_long_reads(true);
+    bus.attach(0x68, chip_a);
+    bus.attach(0x69, chip_b);
+    EXPECT_TRUE(imu_a.bring_up().ok());
+    EXPECT_TRUE(imu_b.bring_up().ok());
+    auto line = std::make_unique<FakeGpioOutputLine>("FSYNC strobe");
+    line->add_listener([this](bool level) { chip_a.set_fsync_level(level); });
+    line->add_listener([this](bool level) { chip_b.set_fsync_level(level); });
+    line->add_listener([this](bool level) { if (level) edges.push_back(clock.now()); });
+    trigger = std::make_unique<GpioOutTrigger>(
+        std::move(line), clock,
+        GpioOutTriggerConfig{.timing = {.period_ns = kStrobePeriod,
+                                        .dither_ns = kSamplePeriod},
+                             .pulse_width_ns = 100'000});
+    FifoAcquisitionConfig config;
+    config.read_period_ns = kStrobePeriod;
+    config.read_on_tick = true;
+    config.alignment.nominal_period_ns = static_cast<double>(kSamplePeriod);
+    acquisition = std::make_unique<FifoAcquisition>(*trigger, imu_a, imu_b, clock, config);
+  }
+
+  /// Pairs until the clock passes `until`.
+  std::vector<SamplePair> run_until(MonoNs until) {
+    std::vector<SamplePair> out;
+    SamplePair pair;
+    while (clock.now() < until) {
+      EXPECT_EQ(acquisition->next(pair), AcquireResult::kPair);
+      out.push_back(pair);
+    }
+    return out;
+  }
+
+  ManualClock clock{kFifoStart};
+  FakeI2cBus bus{clock, FakeBusTiming::fast_mode(), "/dev/i2c-1"};
+  MicrosecondCode source_a;
+  MicrosecondCode source_b;
+  FakeMpu9150 chip_a;
+  FakeMpu9150 chip_b;
+  Mpu9150 imu_a;
+  Mpu9150 imu_b;
+  std::unique_ptr<GpioOutTrigger> trigger;
+  std::unique_ptr<FifoAcquisition> acquisition;
+  std::vector<MonoNs> edges;
+};
+
+/// The skew of each settled pair from the time codes (us), away from the
+/// code's wrap.
+std::vector<double> settled_skews_us(const std::vector<SamplePair>& pairs, MonoNs from) {
+  std::vector<double> skews;
+  for (const SamplePair& p : pairs) {
+    if (p.tick_ns < from || (p.flags & kPairHardwareSync) == 0) continue;
+    const double a = code_us(p.imu[0]);
+    if (a < 2'000.0 || a > static_cast<double>(kCodeWrapUs) - 2'000.0) continue;
+    skews.push_back(code_us(p.imu[1]) - a);
+  }
+  return skews;
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+TEST(FifoAcquisitionOnFakeChips, ClocksOnePercentOffEitherWayPairWithinTwentyMicroseconds) {
+  FifoRig rig(10'000.0, -10'000.0);
+  const std::vector<SamplePair> pairs = rig.run_until(kFifoStart + 10'000'000'000);
+  // One pair per sample of chip 0 (10 000 ppm fast): none lost, none made up.
+  const double span_s = static_cast<double>(pairs.back().tick_ns - pairs.front().tick_ns) * 1e-9;
+  EXPECT_NEAR(static_cast<double>(pairs.size() - 1), span_s * 1e3 * 1.01, 1.0);
+
+  std::size_t unsettled_late = 0;
+  for (const SamplePair& p : pairs) {
+    EXPECT_EQ(p.flags & (kPairAfterMissedTick | kPairSensorFault), 0u) << "seq " << p.seq;
+    if (p.tick_ns > kFifoStart + 3'000'000'000 && (p.flags & kPairHardwareSync) == 0) {
+      ++unsettled_late;
+    }
+  }
+  EXPECT_EQ(unsettled_late, 0u);
+  EXPECT_NE(pairs.front().flags & kPairTimingUnsettled, 0u) << "no clock is fitted at start";
+
+  const std::vector<double> skews = settled_skews_us(pairs, kFifoStart + 4'000'000'000);
+  ASSERT_GT(skews.size(), 4'000u);
+  EXPECT_LT(rms(skews), 20.0) << "RMS skew in us";
+  // A pair's time is chip 0's sample instant, from its fitted clock.
+  const AlignmentStatus status = rig.acquisition->alignment();
+  EXPECT_NEAR(status.clock_ratio, 1.01 / 0.99, 2e-5);
+  EXPECT_TRUE(status.established[0] && status.established[1]);
+
+  const FifoReaderCounters reader = rig.acquisition->reader_counters();
+  EXPECT_EQ(reader.overflows[0] + reader.overflows[1], 0u);
+  // One wake-up every 5 ms (its strobe, then the drains) for 1 010 pairs.
+  EXPECT_LT(static_cast<double>(reader.wakeups) / static_cast<double>(pairs.size()), 0.21);
+}
+
+TEST(FifoAcquisitionOnFakeChips, AFiftyMillisecondStallLosesNoSample) {
+  FifoRig rig(5'000.0, -5'000.0);
+  std::vector<SamplePair> pairs = rig.run_until(kFifoStart + 3'000'000'000);
+  rig.clock.advance(50'000'000);  // the reader's host stalls
+  std::vector<SamplePair> after = rig.run_until(kFifoStart + 5'000'000'000);
+  for (const SamplePair& p : after) {
+    EXPECT_EQ(p.flags & (kPairAfterMissedTick | kPairSensorFault | kPairTimingUnsettled), 0u)
+        << "seq " << p.seq;
+  }
+  for (std::size_t i = 1; i < after.size(); ++i) {
+    // Chip 0's samples one after another, not one lost.
+    const double step = code_us(after[i].imu[0]) - code_us(after[i - 1].imu[0]);
+    if (step > 0) {
+      EXPECT_NEAR(step, 995.0, 2.0) << "pair " << after[i].seq;
+    }
+  }
+  EXPECT_EQ(rig.acquisition->counters().missed_ticks, 0u);
+  EXPECT_LT(rms(settled_skews_us(after, 0)), 20.0);
+}
+
+TEST(FifoAcquisitionOnFakeChips, AStallLongerThanTheFifoIsFlaggedAndRecovered) {
+  FifoRig rig(0.0, 3'000.0);
+  rig.run_until(kFifoStart + 3'000'000'000);
+  rig.clock.advance(120'000'000);  // a full FIFO at 14 bytes a sample holds 73 ms
+  const std::vector<SamplePair> after = rig.run_until(kFifoStart + 8'000'000'000);
+  const FifoReaderCounters reader = rig.acquisition->reader_counters();
+  EXPECT_GE(reader.overflows[0], 1u);
+  EXPECT_GE(reader.overflows[1], 1u);
+  EXPECT_GE(reader.restarts[0], 1u);
+  EXPECT_GT(rig.acquisition->counters().missed_ticks, 50u);
+  bool missed_flagged = false;
+  bool unsettled = false;
+  for (const SamplePair& p : after) {
+    missed_flagged |= (p.flags & kPairAfterMissedTick) != 0;
+    if (p.tick_ns < kFifoStart + 3'300'000'000) unsettled |= (p.flags & kPairTimingUnsettled) != 0;
+  }
+  EXPECT_TRUE(missed_flagged);
+  EXPECT_TRUE(unsettled) << "a restarted stream's clock is fitted anew";
+  // Settled again once the windows refill.
+  EXPECT_LT(rms(settled_skews_us(after, kFifoStart + 6'500'000'000)), 20.0);
+  EXPECT_EQ(after.back().flags & kPairTimingUnsettled, 0u);
+}
+
+}  // namespace
+}  // namespace omega
