@@ -25,7 +25,7 @@ void validate(const FifoAcquisitionConfig& config) {
     throw std::invalid_argument("FIFO acquisition needs the chips' sample period (> 0)");
   }
   if (config.read_period_ns < 1'000'000 || config.read_period_ns > 50'000'000) {
-    throw std::invalid_argument("[acquisition] read_period_ms = " +
+    throw std::invalid_argument("sampling.read_period_ms = " +
                                 std::to_string(static_cast<double>(config.read_period_ns) * 1e-6) +
                                 " is outside 1 to 50 ms: shorter wakes the host for nothing, "
                                 "longer comes near the 72 ms a full FIFO holds at 1 kHz");

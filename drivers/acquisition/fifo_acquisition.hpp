@@ -61,7 +61,7 @@ void validate(const FifoAcquisitionConfig& config);
 
 /// What the FIFO reader did, beside the pair counters.
 struct FifoReaderCounters {
-  std::uint64_t wakeups = 0;  ///< read periods served (each drains both chips)
+  std::uint64_t wakeups = 0;       ///< read periods served (each drains both chips)
   std::uint64_t late_wakeups = 0;  ///< reads that began a whole read period late
   std::uint64_t strobes = 0;       ///< strobe edges given to the aligner
   std::array<std::uint64_t, 2> frames{};

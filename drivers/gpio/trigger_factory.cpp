@@ -10,7 +10,8 @@ std::unique_ptr<Trigger> make_trigger(const TriggerSpec& spec, Clock& clock) {
   const PeriodicTiming timing{.period_ns = spec.period_ns,
                               .first_tick_ns = 0,
                               .max_lateness_ns = spec.max_lateness_ns,
-                              .stop_poll_ns = spec.stop_poll_ns};
+                              .stop_poll_ns = spec.stop_poll_ns,
+                              .dither_ns = spec.dither_ns};
   switch (spec.mode) {
     case TriggerMode::kTimer: return std::make_unique<TimerTrigger>(clock, timing);
     case TriggerMode::kGpioOut: {

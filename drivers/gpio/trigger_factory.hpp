@@ -18,6 +18,7 @@ struct TriggerSpec {
   MonoNs pulse_width_ns = 0;   ///< gpio-out (required): see GpioOutTriggerConfig
   MonoNs max_lateness_ns = 0;  ///< gpio-out and timer: see PeriodicTiming
   MonoNs stop_poll_ns = kDefaultStopPollNs;
+  MonoNs dither_ns = 0;               ///< gpio-out and timer: see PeriodicTiming
   GpioLineSpec line;                  ///< gpio-out and gpio-in
   GpioEdge edge = GpioEdge::kRising;  ///< gpio-in
   GpioBias bias = GpioBias::kAsIs;    ///< gpio-in

@@ -263,6 +263,16 @@ struct Mpu9150Plan {
 };
 Mpu9150Plan plan_configuration(const Mpu9150Config& config) noexcept;
 
+/// The bus work of one FIFO drain of `frames` frames of `frame_bytes`: the
+/// FIFO_COUNT read, then the data as one plain I2C read (long_reads) or as
+/// SMBus blocks of whole frames, as read_fifo() does it.
+struct FifoDrainCost {
+  std::uint64_t bits = 0;  ///< on the wire, ACKs and START/STOP included
+  std::size_t transfers = 0;
+};
+FifoDrainCost fifo_drain_cost(std::size_t frame_bytes, std::size_t frames,
+                              bool long_reads) noexcept;
+
 /// Human name of a register for messages ("PWR_MGMT_1"), or "" if unknown.
 std::string_view mpu9150_register_name(std::uint8_t reg) noexcept;
 

@@ -1,6 +1,7 @@
 // The driver's FIFO mode: starting a stream and draining whole frames.
 #include <algorithm>
 
+#include "i2c/i2c_timing.hpp"
 #include "mpu9150/mpu9150.hpp"
 #include "mpu9150/mpu9150_registers.hpp"
 
@@ -16,6 +17,24 @@ constexpr MonoNs kFifoStallNs = 50'000'000;
 constexpr double kFifoStallPeriods = 8.0;
 
 }  // namespace
+
+FifoDrainCost fifo_drain_cost(std::size_t frame_bytes, std::size_t frames,
+                              bool long_reads) noexcept {
+  FifoDrainCost cost{.bits = i2c_timing::read_block_bits(2), .transfers = 1};
+  const std::size_t bytes = frame_bytes * frames;
+  if (bytes == 0 || frame_bytes == 0) return cost;
+  if (long_reads) {
+    cost.bits += i2c_timing::read_block_bits(bytes);
+    ++cost.transfers;
+    return cost;
+  }
+  const std::size_t chunk = std::max<std::size_t>(1, kI2cMaxBlock / frame_bytes) * frame_bytes;
+  for (std::size_t at = 0; at < bytes; at += chunk) {
+    cost.bits += i2c_timing::read_block_bits(std::min(chunk, bytes - at));
+    ++cost.transfers;
+  }
+  return cost;
+}
 
 I2cStatus Mpu9150::restart_fifo() noexcept {
   const I2cStatus s =

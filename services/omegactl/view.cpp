@@ -39,10 +39,17 @@ std::string format_status(const protocol::Status& s) {
   line("omegad", fmt::format("{} (protocol {}), up {:.1f} s, {}, {} sensors", s.release, s.proto,
                              s.uptime_s, s.ready ? "ready" : "starting", s.source));
   const protocol::Status::Sampling& sm = s.sampling;
-  line("sampling", fmt::format("{} pairs/s configured, {:.1f} measured (chips {} Hz, bus {} kHz, "
-                               "at most {:.1f} pairs/s)",
-                               sm.rate_hz, sm.measured_rate_hz, sm.chip_rate_hz, sm.bus_khz,
-                               sm.max_pair_rate_hz));
+  if (s.fifo) {
+    line("sampling", fmt::format("{} pairs/s configured, {:.1f} measured, through the FIFOs "
+                                 "(chips {} Hz, bus {} kHz, read every {:g} ms)",
+                                 sm.rate_hz, sm.measured_rate_hz, sm.chip_rate_hz, sm.bus_khz,
+                                 s.fifo->read_period_ms));
+  } else {
+    line("sampling", fmt::format("{} pairs/s configured, {:.1f} measured (chips {} Hz, bus {} "
+                                 "kHz, at most {:.1f} pairs/s)",
+                                 sm.rate_hz, sm.measured_rate_hz, sm.chip_rate_hz, sm.bus_khz,
+                                 sm.max_pair_rate_hz));
+  }
   line("trigger", fmt::format("{}, {}", s.trigger.mode,
                               s.trigger.hardware_synchronous ? "hardware synchronous"
                                                              : "not hardware synchronous"));
@@ -51,12 +58,29 @@ std::string format_status(const protocol::Status& s) {
                             "overruns {}, sensor faults {}, timeouts {})",
                             a.pairs, a.misaligned_pairs, a.late_pairs, a.missed_ticks,
                             a.irregular_ticks, a.overruns, a.sensor_faults, a.timeouts));
-  const protocol::Durations& j = s.tick_interval_error_ns;
-  line("ticks", fmt::format("spaced off the period by: median {}, p99 {}, max {}", us(j.median),
-                            us(j.p99), us(j.max)));
-  const protocol::Durations& k = s.skew_ns;
-  line("skew", fmt::format("sensor 2 read after sensor 1: median {}, p99 {}, max {}", us(k.median),
-                           us(k.p99), us(k.max)));
+  if (s.fifo) {
+    const protocol::Status::Fifo& q = *s.fifo;
+    line("clocks",
+         fmt::format("{}; sensor 2's period / sensor 1's {:.6f}, skew about {:.1f} us RMS; "
+                     "{} strobes, {} pairs unsettled, {} without sensor 2",
+                     q.timing_established ? "fitted" : "not fitted yet", q.clock_ratio,
+                     q.skew_estimate_us, q.strobes, q.pairs_unsettled, q.pairs_without_partner));
+    std::string fifos;
+    for (std::size_t i = 0; i < q.chips.size(); ++i) {
+      const protocol::Status::FifoChip& c = q.chips[i];
+      fifos +=
+          fmt::format("{}sensor {}: {} frames, {} overflows, {} misaligned, {} restarts",
+                      i == 0 ? "" : "; ", i + 1, c.frames, c.overflows, c.misaligned, c.restarts);
+    }
+    line("fifo", fmt::format("{} reads ({} late); {}", q.wakeups, q.late_wakeups, fifos));
+  } else {
+    const protocol::Durations& j = s.tick_interval_error_ns;
+    line("ticks", fmt::format("spaced off the period by: median {}, p99 {}, max {}", us(j.median),
+                              us(j.p99), us(j.max)));
+    const protocol::Durations& k = s.skew_ns;
+    line("skew", fmt::format("sensor 2 read after sensor 1: median {}, p99 {}, max {}",
+                             us(k.median), us(k.p99), us(k.max)));
+  }
   int index = 1;
   for (const protocol::Status::Sensor& n : s.sensors) {
     std::string text =

@@ -93,7 +93,9 @@ void read_trigger(const toml::table* t, TriggerConfig& c, Errors& e) {
 
 void read_sampling(const toml::table* t, SamplingConfig& c, Errors& e) {
   TableReader r(t, "sampling", e);
+  r.named("mode", c.mode, kAcquisitionModeNames);
   r.integer("rate_hz", c.rate_hz, 1, 1000, " pairs per second");
+  r.number("read_period_ms", c.read_period_ms, 1.0, 50.0, " ms");
 }
 
 void read_output(const toml::table* t, OutputConfig& c, Errors& e) {
@@ -242,7 +244,7 @@ void read_simulation(const toml::table* t, SimulationConfig& c, Errors& e) {
   r.number("rerelease_period_s", c.rerelease_period_s, 1.0, 86400.0, " seconds");
   r.integer("seed", c.seed, 0, std::numeric_limits<std::int64_t>::max(), "");
   r.named("sensor_errors", c.sensor_errors, kSimErrorsNames);
-  r.number("clock_error_ppm", c.clock_error_ppm, -1000.0, 1000.0, " ppm");
+  r.number("clock_error_ppm", c.clock_error_ppm, -20000.0, 20000.0, " ppm");
   r.number("stall_trigger_at_s", c.stall_trigger_at_s, 0.0, 1e6,
            " seconds after start (0 = never)");
   r.number("stall_trigger_for_s", c.stall_trigger_for_s, 0.0, 1e6, " seconds");
@@ -312,7 +314,21 @@ void cross_check(const toml::table& root, const Config& c, Errors& e) {
                     c.sensors.sample_rate_hz, c.sensors.dlpf_cfg, gyro_rate, gyro_rate,
                     gyro_rate / 2, gyro_rate / 4));
   }
-  if (c.sampling.rate_hz > c.sensors.sample_rate_hz) {
+  if (c.sampling.mode == AcquisitionMode::kFifo) {
+    if (c.sampling.rate_hz != c.sensors.sample_rate_hz) {
+      add("sampling", "rate_hz",
+          fmt::format("{} given with mode = \"fifo\"; allowed: sensors.sample_rate_hz = {} "
+                      "(in FIFO mode every sample of sensor 1 is a pair: set both to the rate "
+                      "wanted)",
+                      c.sampling.rate_hz, c.sensors.sample_rate_hz));
+    }
+    if (c.trigger.mode == TriggerMode::kTimer) {
+      add("trigger", "mode",
+          "\"timer\" given with sampling.mode = \"fifo\"; allowed: \"gpio-out\" or \"gpio-in\" "
+          "wired to both FSYNC pins: the FIFO mode times each chip's samples from the strobes' "
+          "tags, and a timer strobes nothing");
+    }
+  } else if (c.sampling.rate_hz > c.sensors.sample_rate_hz) {
     add("sampling", "rate_hz",
         fmt::format("{} given; allowed: at most sensors.sample_rate_hz = {} (each pair needs a "
                     "new sample from both chips)",
@@ -418,6 +434,9 @@ ConfigResult load_config(const std::filesystem::path& file) {
 
 std::string_view to_string(SensorSource source) noexcept {
   return name_in<SensorSource>(kSensorSourceNames, source);
+}
+std::string_view to_string(AcquisitionMode mode) noexcept {
+  return name_in<AcquisitionMode>(kAcquisitionModeNames, mode);
 }
 std::string_view to_string(EstimatorKind kind) noexcept {
   return name_in<EstimatorKind>(kEstimatorKindNames, kind);

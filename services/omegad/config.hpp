@@ -78,7 +78,19 @@ struct TriggerConfig {
   GpioEdge edge = GpioEdge::kRising;  ///< gpio-in only; one edge per tick, so never kBoth
 };
 
+/// How pairs are taken (docs/configuration.md, [sampling] mode).
+enum class AcquisitionMode : std::uint8_t {
+  kStrobe,  ///< one strobe and two register reads per pair, timed by the host
+  kFifo,    ///< both chips sample on their own clocks into their FIFOs, drained in bursts
+};
+inline constexpr std::array<NamedValue<AcquisitionMode>, 2> kAcquisitionModeNames{{
+    {AcquisitionMode::kStrobe, "strobe"},
+    {AcquisitionMode::kFifo, "fifo"},
+}};
 struct SamplingConfig {
+  AcquisitionMode mode = AcquisitionMode::kStrobe;
+  /// FIFO mode: how often both FIFOs are drained (and, with gpio-out, strobed).
+  double read_period_ms = 5.0;
   /// Pairs per second: the trigger's rate. Each pair needs the strobe, one
   /// chip sample period, both reads and the health checks (see
   /// drivers/acquisition/sync_timing.hpp); start-up refuses a rate the bus
@@ -284,6 +296,7 @@ ConfigResult load_config(const std::filesystem::path& file);
 ConfigResult parse_config(std::string_view text, const std::string& name);
 
 std::string_view to_string(SensorSource source) noexcept;
+std::string_view to_string(AcquisitionMode mode) noexcept;
 std::string_view to_string(EstimatorKind kind) noexcept;
 std::string_view to_string(SimErrors errors) noexcept;
 std::string_view to_string(RecordReference reference) noexcept;

@@ -174,12 +174,7 @@ int Daemon::start_up() {
     log_->critical("{}", error.what());
     return kExitFailure;
   }
-  log_->info(
-      "sensors configured: pairs at {} Hz, chips at {} Hz, read {:.0f} us after each "
-      "strobe, strobe {:.0f} us, at most {:.0f} pairs/s on this bus",
-      config_.sampling.rate_hz, config_.sensors.sample_rate_hz,
-      static_cast<double>(plan_.timing.read_delay_ns) / 1e3,
-      static_cast<double>(plan_.timing.strobe_width_ns) / 1e3, plan_.timing.max_pair_rate_hz);
+  log_->info("sensors configured: {}", describe_plan(config_, plan_));
 
   const PipelineConfig pipeline = daemon_pipeline_config(config_, calibration);
   pipeline_status_ = protocol::pipeline_json(pipeline);

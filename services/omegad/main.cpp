@@ -37,12 +37,9 @@ int check_config(const std::string& file) {
   }
   try {
     const omega::service::RigPlan plan = omega::service::plan_rig(*result.config);
-    // Rounded down, as the refusal of a rate that does not fit names it: the
-    // rate is a whole number and must not exceed the ceiling.
-    std::printf("%s: OK (%s sensors, %d pairs/s of at most %d on this bus)\n", file.c_str(),
+    std::printf("%s: OK (%s sensors, %s)\n", file.c_str(),
                 std::string(omega::service::to_string(result.config->sensors.source)).c_str(),
-                result.config->sampling.rate_hz,
-                static_cast<int>(std::floor(plan.timing.max_pair_rate_hz)));
+                omega::service::describe_plan(*result.config, plan).c_str());
   } catch (const omega::service::RigError& error) {
     std::fprintf(stderr, "%s: %s\n", file.c_str(), error.what());
     return 1;

@@ -161,6 +161,11 @@ void Sampler::take_snapshot(MonoNs now) noexcept {
     std::memcpy(out.last_error.data(), error.data(), n);
     out.last_error[n] = '\0';
   }
+  if (const FifoAcquisition* fifo = rig_.fifo()) {
+    snap.fifo = true;
+    snap.alignment = fifo->alignment();
+    snap.reader = fifo->reader_counters();
+  }
   snapshot_.store(snap);
 }
 

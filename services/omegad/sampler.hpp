@@ -34,6 +34,9 @@ struct SensorSnapshot {
 struct SamplerSnapshot {
   MonoNs taken_ns = 0;
   std::array<SensorSnapshot, 2> sensors{};
+  bool fifo = false;  ///< FIFO mode: the two below are set
+  AlignmentStatus alignment;
+  FifoReaderCounters reader;
 };
 
 /// A calibration for the sampling thread to apply at its next pair.

@@ -37,13 +37,90 @@ constexpr MonoNs kSimulatedTransferOverheadNs = 60'000;
 constexpr MonoNs kRealtimeWakeLatencyNs = 100'000;
 constexpr MonoNs kOrdinaryWakeLatencyNs = 500'000;
 
+/// FIFO mode: the drains of both chips may take at most this share of the
+/// bus; the rest is for the health checks, a slower adapter and the unknown.
+constexpr double kFifoMaxBusShare = 0.9;
+/// FIFO mode's strobe: short, so that it tags the first sample after its
+/// edge (and the next only when the edge falls near a sample).
+constexpr MonoNs kFifoStrobeWidthNs = 100'000;
+/// gpio-in: how long after an edge the kernel may stamp it (its interrupt
+/// handler's latency on a Pi; docs/performance.md).
+constexpr MonoNs kGpioInEdgeLatencyNs = 20'000;
+
 PeriodicTiming periodic_timing(const RigPlan& plan) {
   // Half a period late still makes the tick; later than that it is counted
   // missed rather than crowding the next one.
   return PeriodicTiming{.period_ns = plan.tick_period_ns,
                         .first_tick_ns = 0,
                         .max_lateness_ns = plan.tick_period_ns / 2,
-                        .stop_poll_ns = kDefaultStopPollNs};
+                        .stop_poll_ns = kDefaultStopPollNs,
+                        .dither_ns = plan.strobe_dither_ns};
+}
+
+/// The share of the reader's time both chips' drains take at
+/// `sample_rate_hz`: the bus's, and each transfer's cost to the host.
+double fifo_bus_share(const Mpu9150Config& sensor, double sample_rate_hz, MonoNs read_period_ns,
+                      const FakeBusTiming& wire, MonoNs overhead_ns, bool long_reads) {
+  const std::size_t frame = plan_configuration(sensor).fifo_frame_bytes;
+  const auto frames = static_cast<std::size_t>(
+      std::ceil(sample_rate_hz * static_cast<double>(read_period_ns) * 1e-9));
+  const FifoDrainCost cost = fifo_drain_cost(frame, frames, long_reads);
+  const MonoNs drain = wire.bits_ns(static_cast<std::uint32_t>(cost.bits)) +
+                       static_cast<MonoNs>(cost.transfers) * overhead_ns;
+  const MonoNs service = wire.bits_ns(i2c_timing::read_byte_bits()) + overhead_ns;
+  return 2.0 * static_cast<double>(drain + service) / static_cast<double>(read_period_ns);
+}
+
+void plan_fifo(const Config& config, MonoNs overhead_ns, RigPlan& plan) {
+  const FakeBusTiming wire{static_cast<std::uint32_t>(config.sensors.bus_khz) * 1000u, 0};
+  const auto read_period = static_cast<MonoNs>(std::llround(config.sampling.read_period_ms * 1e6));
+  const auto rate = static_cast<double>(config.sensors.sample_rate_hz);
+  plan.fifo = true;
+  plan.tick_period_ns = read_period;
+  // Planned with plain I2C reads, which a Pi's adapter has (I2C_FUNC_I2C);
+  // the rig checks the adapter it opens (SensorRig).
+  plan.fifo_bus_share = fifo_bus_share(plan.sensors[0], rate, read_period, wire, overhead_ns, true);
+  plan.fifo_smbus_share =
+      fifo_bus_share(plan.sensors[0], rate, read_period, wire, overhead_ns, false);
+  if (plan.fifo_bus_share > kFifoMaxBusShare) {
+    const auto dlpf_cfg = static_cast<std::uint8_t>(config.sensors.dlpf_cfg);
+    const double base = gyro_output_rate_hz(dlpf_cfg);
+    double fits = 0.0;
+    for (int div = 0; div < 256 && fits == 0.0; ++div) {
+      const double r = base / (1 + div);
+      if (r <= rate && fifo_bus_share(plan.sensors[0], r, read_period, wire, overhead_ns, true) <=
+                           kFifoMaxBusShare) {
+        fits = r;
+      }
+    }
+    throw RigError(fmt::format(
+        "sensors.sample_rate_hz = {} does not fit the FIFO mode on a {} kHz bus: draining both "
+        "chips ({} bytes a sample{}) would take {:.0f} % of it, at most {:.0f} % allowed; the "
+        "highest rate that fits is {:g} Hz (set it as sensors.sample_rate_hz and "
+        "sampling.rate_hz), or raise sensors.bus_khz{}",
+        config.sensors.sample_rate_hz, config.sensors.bus_khz,
+        plan_configuration(plan.sensors[0]).fifo_frame_bytes,
+        config.sensors.magnetometer ? " with the magnetometer" : "", 100.0 * plan.fifo_bus_share,
+        100.0 * kFifoMaxBusShare, fits,
+        config.sensors.magnetometer ? ", or set sensors.magnetometer = false" : ""));
+  }
+  const double sample_period = 1e9 / rate;
+  plan.timing.feasible = true;
+  plan.timing.read_delay_ns = 0;
+  plan.timing.strobe_width_ns =
+      std::min<MonoNs>(kFifoStrobeWidthNs, static_cast<MonoNs>(sample_period / 4.0));
+  plan.strobe_dither_ns = std::min<MonoNs>(static_cast<MonoNs>(sample_period), read_period / 2);
+  FifoAcquisitionConfig& f = plan.fifo_acquisition;
+  f.read_period_ns = read_period;
+  f.read_on_tick = config.trigger.mode == TriggerMode::kGpioOut;
+  f.alignment.nominal_period_ns = sample_period;
+  f.edge_latency_ns = config.trigger.mode == TriggerMode::kGpioIn ? kGpioInEdgeLatencyNs : 0;
+  f.stall_timeout_ns = std::max<MonoNs>(20 * read_period, 1'000'000'000);
+  try {
+    validate(f);
+  } catch (const std::invalid_argument& error) {
+    throw RigError(error.what());
+  }
 }
 
 double noise_bandwidth(double dlpf_hz, double sample_rate_hz) {
@@ -109,6 +186,7 @@ RigPlan plan_rig(const Config& config) {
         config.simulation.sensor_errors == SimErrors::kNone) {
       c.repeats_before_stale = 0;
     }
+    c.fifo = config.sampling.mode == AcquisitionMode::kFifo;
     if (const std::string problem = validate(c); !problem.empty()) {
       throw RigError(fmt::format("sensor {} (0x{:02x}): {}", i + 1, c.address, problem));
     }
@@ -119,6 +197,10 @@ RigPlan plan_rig(const Config& config) {
   const bool simulated = config.sensors.source == SensorSource::kSimulated;
   const FakeBusTiming wire{static_cast<std::uint32_t>(config.sensors.bus_khz) * 1000u, 0};
   const MonoNs overhead = simulated ? kSimulatedTransferOverheadNs : kLinuxTransferOverheadNs;
+  if (config.sampling.mode == AcquisitionMode::kFifo) {
+    plan_fifo(config, overhead, plan);
+    return plan;
+  }
   const std::size_t block = plan_configuration(plan.sensors[0]).block_length;
   const SyncTimingInput timing{
       .tick_period_ns = plan.tick_period_ns,
@@ -144,9 +226,32 @@ RigPlan plan_rig(const Config& config) {
   return plan;
 }
 
+std::string describe_plan(const Config& config, const RigPlan& plan) {
+  if (plan.fifo) {
+    return fmt::format(
+        "{} pairs/s through the FIFOs, both chips sampling at {} Hz on their own clocks; read "
+        "every {:g} ms ({} {}), the drains taking {:.0f} % of the bus ({:.0f} % with SMBus "
+        "blocks only)",
+        config.sampling.rate_hz, config.sensors.sample_rate_hz, config.sampling.read_period_ms,
+        config.trigger.mode == TriggerMode::kGpioOut ? "each read strobes FSYNC" : "strobes on",
+        config.trigger.mode == TriggerMode::kGpioOut
+            ? fmt::format("for {:.0f} us", static_cast<double>(plan.timing.strobe_width_ns) / 1e3)
+            : std::string("the gpio-in line"),
+        100.0 * plan.fifo_bus_share, 100.0 * plan.fifo_smbus_share);
+  }
+  // Rounded down, as the refusal of a rate that does not fit names it: the
+  // rate is a whole number and must not exceed the ceiling.
+  return fmt::format(
+      "{} pairs/s of at most {} on this bus, chips at {} Hz, read {:.0f} us after each strobe, "
+      "strobe {:.0f} us",
+      config.sampling.rate_hz, static_cast<int>(std::floor(plan.timing.max_pair_rate_hz)),
+      config.sensors.sample_rate_hz, static_cast<double>(plan.timing.read_delay_ns) / 1e3,
+      static_cast<double>(plan.timing.strobe_width_ns) / 1e3);
+}
+
 SensorRig::SensorRig(const Config& config, const RigPlan& plan, Clock& clock)
     : simulated_(config.sensors.source == SensorSource::kSimulated),
-      sample_offset_ns_(plan.timing.read_delay_ns - plan.sample_period_ns / 2),
+      sample_offset_ns_(plan.fifo ? 0 : plan.timing.read_delay_ns - plan.sample_period_ns / 2),
       sign_axis_(config.estimator.sign_axis.normalized()) {
   if (simulated_) {
     build_simulated(config, plan, clock);
@@ -156,9 +261,25 @@ SensorRig::SensorRig(const Config& config, const RigPlan& plan, Clock& clock)
   for (std::size_t i = 0; i < 2; ++i) {
     sensors_[i] = std::make_unique<Mpu9150>(*bus_, clock, plan.sensors[i]);
   }
+  if (plan.fifo && !bus_->has_long_reads() && plan.fifo_smbus_share > kFifoMaxBusShare) {
+    throw RigError(fmt::format(
+        "{} offers SMBus transfers only (no I2C_FUNC_I2C), and draining both FIFOs in 32-byte "
+        "blocks would take {:.0f} % of the reader's time at sensors.sample_rate_hz = {}, at "
+        "most {:.0f} % allowed: lower sensors.sample_rate_hz and sampling.rate_hz, lengthen "
+        "sampling.read_period_ms, or use an adapter with plain I2C transfers (a Pi's i2c-1)",
+        config.sensors.bus, 100.0 * plan.fifo_smbus_share, config.sensors.sample_rate_hz,
+        100.0 * kFifoMaxBusShare));
+  }
   try {
-    acquisition_ = std::make_unique<SyncAcquisition>(*trigger_, *sensors_[0], *sensors_[1], clock,
-                                                     plan.acquisition);
+    if (plan.fifo) {
+      auto fifo = std::make_unique<FifoAcquisition>(*trigger_, *sensors_[0], *sensors_[1], clock,
+                                                    plan.fifo_acquisition);
+      fifo_ = fifo.get();
+      acquisition_ = std::move(fifo);
+    } else {
+      acquisition_ = std::make_unique<SyncAcquisition>(*trigger_, *sensors_[0], *sensors_[1], clock,
+                                                       plan.acquisition);
+    }
   } catch (const std::invalid_argument& error) {
     throw RigError(fmt::format("acquisition: {}", error.what()));
   }
@@ -312,6 +433,10 @@ void SensorRig::build_hardware(const Config& config, const RigPlan& plan, Clock&
   spec.period_ns = plan.tick_period_ns;
   spec.pulse_width_ns = plan.timing.strobe_width_ns;
   spec.max_lateness_ns = plan.tick_period_ns / 2;
+  spec.dither_ns = plan.strobe_dither_ns;
+  // FIFO mode's gpio-in edges come from a strobe made elsewhere (a PWM), at
+  // a rate of its own: the reads' period says nothing about lost edges.
+  if (plan.fifo && config.trigger.mode == TriggerMode::kGpioIn) spec.period_ns = 0;
   spec.line = GpioLineSpec{config.trigger.chip, config.trigger.line, "omegad"};
   spec.edge = config.trigger.edge;
   try {

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "acquisition/fifo_acquisition.hpp"
 #include "acquisition/sync_acquisition.hpp"
 #include "acquisition/sync_timing.hpp"
 #include "clock/clock.hpp"
@@ -44,12 +45,25 @@ struct RigPlan {
   std::array<Mpu9150Config, 2> sensors;
   SyncTimingPlan timing;
   AcquisitionConfig acquisition;
+  /// The trigger's period: one pair (strobe mode), one read (FIFO mode).
   MonoNs tick_period_ns = 0;
   MonoNs sample_period_ns = 0;
+  /// FIFO mode ([sampling] mode = "fifo").
+  bool fifo = false;
+  FifoAcquisitionConfig fifo_acquisition;
+  MonoNs strobe_dither_ns = 0;  ///< FIFO mode's gpio-out strobes: see PeriodicTiming
+  /// The share of the reader's time the drains of both chips take, with
+  /// plain I2C reads and with SMBus blocks (every adapter has those).
+  double fifo_bus_share = 0.0;
+  double fifo_smbus_share = 0.0;
 };
 
 /// Throws RigError when the pair rate does not fit the bus and the chips.
 RigPlan plan_rig(const Config& config);
+
+/// What the plan means for the pairs, in one line (the start-up log and
+/// --check-config).
+std::string describe_plan(const Config& config, const RigPlan& plan);
 
 /// The noise bandwidth of one accelerometer sample: the chip's DLPF
 /// (DLPF_CFG, RM-MPU-9150A section 4.3) as a one-pole equivalent, pi/2 times
@@ -80,7 +94,9 @@ class SensorRig {
   /// Sensors to sleep at shutdown.
   void put_to_sleep() noexcept;
 
-  [[nodiscard]] SyncAcquisition& acquisition() noexcept { return *acquisition_; }
+  [[nodiscard]] PairSource& acquisition() noexcept { return *acquisition_; }
+  /// FIFO mode's acquisition (its clocks and drains, for STATUS); null in strobe mode.
+  [[nodiscard]] const FifoAcquisition* fifo() const noexcept { return fifo_; }
   [[nodiscard]] Trigger& trigger() noexcept { return *trigger_; }
   [[nodiscard]] const Mpu9150& sensor(std::size_t i) const noexcept { return *sensors_[i]; }
   [[nodiscard]] bool simulated() const noexcept { return simulated_; }
@@ -89,6 +105,7 @@ class SensorRig {
   /// When, after its tick, a pair's samples were taken on average: each chip
   /// returns its newest sample before the read, which starts read_delay after
   /// the strobe, so the sample lies within one chip period before that.
+  /// 0 in FIFO mode, where a pair's time is its samples' instant.
   [[nodiscard]] MonoNs sample_offset_ns() const noexcept { return sample_offset_ns_; }
   /// One line for the start-up log.
   [[nodiscard]] std::string describe() const;
@@ -115,7 +132,8 @@ class SensorRig {
   std::array<std::unique_ptr<Mpu9150>, 2> sensors_;
   std::unique_ptr<Trigger> trigger_;
   const FaultInjectingTrigger* fault_schedule_ = nullptr;  ///< inside trigger_, or null
-  std::unique_ptr<SyncAcquisition> acquisition_;
+  std::unique_ptr<PairSource> acquisition_;
+  const FifoAcquisition* fifo_ = nullptr;  ///< acquisition_ in FIFO mode
 };
 
 }  // namespace omega::service

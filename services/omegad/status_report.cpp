@@ -18,7 +18,8 @@ protocol::Durations durations(const DurationStats& d) {
 protocol::Status::Sampling sampling(const StatusFacts& f) {
   const Config& config = f.config;
   const SyncTimingPlan& timing = f.plan.timing;
-  return {.rate_hz = config.sampling.rate_hz,
+  return {.mode = std::string(to_string(config.sampling.mode)),
+          .rate_hz = config.sampling.rate_hz,
           .measured_rate_hz = f.pair_rate_hz,
           .chip_rate_hz = config.sensors.sample_rate_hz,
           .bus_khz = config.sensors.bus_khz,
@@ -28,6 +29,34 @@ protocol::Status::Sampling sampling(const StatusFacts& f) {
           .filter_delay_s = f.filter_delay_s,
           .pairs_estimated = f.pairs_estimated,
           .valid_pairs = f.valid_pairs};
+}
+
+protocol::Status::Fifo fifo(const Config& config, const SamplerSnapshot& snap) {
+  const AlignmentStatus& a = snap.alignment;
+  const FifoReaderCounters& r = snap.reader;
+  protocol::Status::Fifo out{.read_period_ms = config.sampling.read_period_ms,
+                             .timing_established = a.established[0] && a.established[1],
+                             .clock_ratio = a.clock_ratio,
+                             .skew_estimate_us = a.skew_estimate_ns / 1e3,
+                             .wakeups = r.wakeups,
+                             .late_wakeups = r.late_wakeups,
+                             .strobes = r.strobes,
+                             .pairs_unsettled = a.pairs_unestablished,
+                             .pairs_without_partner = a.pairs_without_partner,
+                             .frames_dropped = a.frames_dropped,
+                             .chips = {}};
+  for (std::size_t i = 0; i < 2; ++i) {
+    out.chips.push_back({.established = a.established[i],
+                         .period_us = a.period_ns[i] / 1e3,
+                         .clock_bound_us = a.bound_ns[i] / 1e3,
+                         .tags = a.tags[i],
+                         .frames = r.frames[i],
+                         .overflows = r.overflows[i],
+                         .misaligned = r.misaligned[i],
+                         .restarts = r.restarts[i],
+                         .contradictions = a.contradictions[i]});
+  }
+  return out;
 }
 
 protocol::Status::Acquisition acquisition(const AcquisitionCounters& c) {
@@ -168,6 +197,7 @@ protocol::Status status_report(const StatusFacts& f) {
   s.acquisition = acquisition(f.counters);
   s.tick_interval_error_ns = durations(f.counters.tick_interval_error);
   s.skew_ns = durations(f.counters.skew);
+  if (f.sensors != nullptr && f.sensors->fifo) s.fifo = fifo(f.config, *f.sensors);
   s.sensors = sensors(f);
   s.estimator = estimator(f);
   s.calibration = calibration(f);

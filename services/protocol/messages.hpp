@@ -89,6 +89,7 @@ struct Status {
   nlohmann::ordered_json pipeline = nlohmann::ordered_json::object();
 
   struct Sampling {
+    std::string mode = "strobe";  ///< "strobe" or "fifo"
     int rate_hz = 0;
     double measured_rate_hz = 0.0;
     int chip_rate_hz = 0;
@@ -127,6 +128,33 @@ struct Status {
 
   Durations tick_interval_error_ns;
   Durations skew_ns;
+
+  /// FIFO mode: the reader and the two clocks the pairs are aligned by.
+  struct FifoChip {
+    bool established = false;
+    double period_us = 0.0;       ///< the fitted sample period
+    double clock_bound_us = 0.0;  ///< the fit's bound on a sample's time
+    std::uint64_t tags = 0;       ///< FSYNC tags in the fit's window
+    std::uint64_t frames = 0;
+    std::uint64_t overflows = 0;
+    std::uint64_t misaligned = 0;
+    std::uint64_t restarts = 0;
+    std::uint64_t contradictions = 0;
+  };
+  struct Fifo {
+    double read_period_ms = 0.0;
+    bool timing_established = false;
+    double clock_ratio = 1.0;       ///< sensor 2's sample period over sensor 1's
+    double skew_estimate_us = 0.0;  ///< RMS, from the fits' bounds
+    std::uint64_t wakeups = 0;
+    std::uint64_t late_wakeups = 0;
+    std::uint64_t strobes = 0;
+    std::uint64_t pairs_unsettled = 0;
+    std::uint64_t pairs_without_partner = 0;
+    std::uint64_t frames_dropped = 0;
+    std::vector<FifoChip> chips;
+  };
+  std::optional<Fifo> fifo;  ///< only with [sampling] mode = "fifo", once sampling ran
 
   /// What the driver reports once the sampling thread has run.
   struct Driver {

@@ -110,6 +110,7 @@ Status decode_status(const Fields& f) {
   if (const auto p = f.object("pipeline")) s.pipeline = p->raw();
   if (const auto m = f.object("sampling")) {
     Status::Sampling& x = s.sampling;
+    m->read("mode", x.mode);
     m->read("rate_hz", x.rate_hz);
     m->read("measured_rate_hz", x.measured_rate_hz);
     m->read("chip_rate_hz", x.chip_rate_hz);
@@ -145,6 +146,33 @@ Status decode_status(const Fields& f) {
   }
   s.tick_interval_error_ns = durations(f.object("tick_interval_error_ns"));
   s.skew_ns = durations(f.object("skew_ns"));
+  if (const auto q = f.object("fifo")) {
+    Status::Fifo x;
+    q->read("read_period_ms", x.read_period_ms);
+    q->read("timing_established", x.timing_established);
+    q->read("clock_ratio", x.clock_ratio);
+    q->read("skew_estimate_us", x.skew_estimate_us);
+    q->read("wakeups", x.wakeups);
+    q->read("late_wakeups", x.late_wakeups);
+    q->read("strobes", x.strobes);
+    q->read("pairs_unsettled", x.pairs_unsettled);
+    q->read("pairs_without_partner", x.pairs_without_partner);
+    q->read("frames_dropped", x.frames_dropped);
+    for (const Fields& c : q->objects("chips")) {
+      Status::FifoChip chip;
+      c.read("established", chip.established);
+      c.read("period_us", chip.period_us);
+      c.read("clock_bound_us", chip.clock_bound_us);
+      c.read("tags", chip.tags);
+      c.read("frames", chip.frames);
+      c.read("overflows", chip.overflows);
+      c.read("misaligned", chip.misaligned);
+      c.read("restarts", chip.restarts);
+      c.read("contradictions", chip.contradictions);
+      x.chips.push_back(chip);
+    }
+    s.fifo = std::move(x);
+  }
   for (const Fields& n : f.objects("sensors")) s.sensors.push_back(sensor_from(n));
   if (const auto e = f.object("estimator")) {
     e->read("kind", s.estimator.kind);
@@ -260,7 +288,8 @@ ordered_json to_json(const Status& s) {
                           {"baseline_m", {b.x(), b.y(), b.z()}}};
   out["pipeline"] = s.pipeline;
   const Status::Sampling& m = s.sampling;
-  out["sampling"] = {{"rate_hz", m.rate_hz},
+  out["sampling"] = {{"mode", m.mode},
+                     {"rate_hz", m.rate_hz},
                      {"measured_rate_hz", m.measured_rate_hz},
                      {"chip_rate_hz", m.chip_rate_hz},
                      {"bus_khz", m.bus_khz},
@@ -288,6 +317,32 @@ ordered_json to_json(const Status& s) {
                         {"irregular_ticks", a.irregular_ticks}};
   out["tick_interval_error_ns"] = durations_json(s.tick_interval_error_ns);
   out["skew_ns"] = durations_json(s.skew_ns);
+  if (s.fifo) {
+    const Status::Fifo& q = *s.fifo;
+    ordered_json chips = ordered_json::array();
+    for (const Status::FifoChip& c : q.chips) {
+      chips.push_back({{"established", c.established},
+                       {"period_us", c.period_us},
+                       {"clock_bound_us", c.clock_bound_us},
+                       {"tags", c.tags},
+                       {"frames", c.frames},
+                       {"overflows", c.overflows},
+                       {"misaligned", c.misaligned},
+                       {"restarts", c.restarts},
+                       {"contradictions", c.contradictions}});
+    }
+    out["fifo"] = {{"read_period_ms", q.read_period_ms},
+                   {"timing_established", q.timing_established},
+                   {"clock_ratio", q.clock_ratio},
+                   {"skew_estimate_us", q.skew_estimate_us},
+                   {"wakeups", q.wakeups},
+                   {"late_wakeups", q.late_wakeups},
+                   {"strobes", q.strobes},
+                   {"pairs_unsettled", q.pairs_unsettled},
+                   {"pairs_without_partner", q.pairs_without_partner},
+                   {"frames_dropped", q.frames_dropped},
+                   {"chips", std::move(chips)}};
+  }
   ordered_json sensors = ordered_json::array();
   for (const Status::Sensor& n : s.sensors) sensors.push_back(sensor_json(n));
   out["sensors"] = std::move(sensors);

@@ -6,9 +6,10 @@ namespace omega {
 namespace {
 
 constexpr std::array<std::string_view, kPublishedFlagCount> kFlagNames = {
-    "synced",    "calibrated",     "saturated",    "converged",    "gated",
-    "fault",     "misaligned",     "missed_tick",  "overrun",      "recovered",
-    "simulated", "irregular_tick", "sign_unknown", "inconsistent", "sign_from_gyro"};
+    "synced",       "calibrated",   "saturated",      "converged",
+    "gated",        "fault",        "misaligned",     "missed_tick",
+    "overrun",      "recovered",    "simulated",      "irregular_tick",
+    "sign_unknown", "inconsistent", "sign_from_gyro", "timing_unsettled"};
 
 double finite_or_nan(double value) {
   return std::isfinite(value) ? value : std::numeric_limits<double>::quiet_NaN();
@@ -40,6 +41,7 @@ std::uint32_t pair_flags_of(std::uint32_t published, bool hardware_synchronous) 
   if ((published & kFlagOverrun) != 0) pair |= kPairOverrun;
   if ((published & kFlagRecovered) != 0) pair |= kPairSensorRecovered;
   if ((published & kFlagIrregularTick) != 0) pair |= kPairIrregularTick;
+  if ((published & kFlagTimingUnsettled) != 0) pair |= kPairTimingUnsettled;
   return pair;
 }
 
@@ -86,6 +88,7 @@ PublishedValues published_values(const PipelineOutput& out, std::uint32_t pair_f
   if ((pf & kPairSensorRecovered) != 0) flags |= kFlagRecovered;
   if (context.simulated) flags |= kFlagSimulated;
   if ((pf & kPairIrregularTick) != 0) flags |= kFlagIrregularTick;
+  if ((pf & kPairTimingUnsettled) != 0) flags |= kFlagTimingUnsettled;
   if ((estimate.flags & kEstSignUnknown) != 0 && !v.held) flags |= kFlagSignUnknown;
   if ((estimate.flags & kEstInconsistent) != 0) flags |= kFlagInconsistent;
   if ((estimate.flags & kEstSignFromGyro) != 0 && !v.held) flags |= kFlagSignFromGyro;

@@ -41,8 +41,11 @@ enum PublishedFlag : std::uint32_t {
   /// The sign was settled by the gyros (estimator.sign_from_gyro), not by
   /// the accelerometers' own evidence.
   kFlagSignFromGyro = 1u << 14,
+  /// FIFO mode: the chips' clocks are not fitted yet (at start, after a FIFO
+  /// restart): the pair's two samples may be up to a sample period apart.
+  kFlagTimingUnsettled = 1u << 15,
 };
-inline constexpr int kPublishedFlagCount = 15;
+inline constexpr int kPublishedFlagCount = 16;
 
 /// "synced", "calibrated", ... as the protocol names bit `bit`; "unknown"
 /// outside 0..kPublishedFlagCount-1.
@@ -86,7 +89,7 @@ struct PublishingContext {
 /// (omegactl view shows them apart).
 inline constexpr std::uint32_t kFaultFlags = kFlagFault | kFlagMisaligned | kFlagMissedTick |
                                              kFlagOverrun | kFlagSaturated | kFlagRecovered |
-                                             kFlagIrregularTick;
+                                             kFlagIrregularTick | kFlagTimingUnsettled;
 
 /// The PairFlag bits a message's flags say its pair had: the inverse of
 /// published_values' pair part, for rebuilding recorded pairs from OMEGA

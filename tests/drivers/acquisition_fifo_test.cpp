@@ -26,7 +26,7 @@ namespace {
 
 constexpr MonoNs kFifoStart = 1'000'000'000;
 constexpr MonoNs kSamplePeriod = 1'000'000;   // 1 kHz
-constexpr MonoNs kStrobePeriod = 5'000'000;  // a strobe and a read every 5 ms
+constexpr MonoNs kStrobePeriod = 5'000'000;   // a strobe and a read every 5 ms
 constexpr std::int64_t kCodeWrapUs = 30'000;  // counts: below 4 g at 8192 per g
 
 /// Accelerometer x counts the microseconds (mod 30 ms): 8192 counts per g.
@@ -76,11 +76,12 @@ struct FifoRig {
     auto line = std::make_unique<FakeGpioOutputLine>("FSYNC strobe");
     line->add_listener([this](bool level) { chip_a.set_fsync_level(level); });
     line->add_listener([this](bool level) { chip_b.set_fsync_level(level); });
-    line->add_listener([this](bool level) { if (level) edges.push_back(clock.now()); });
+    line->add_listener([this](bool level) {
+      if (level) edges.push_back(clock.now());
+    });
     trigger = std::make_unique<GpioOutTrigger>(
         std::move(line), clock,
-        GpioOutTriggerConfig{.timing = {.period_ns = kStrobePeriod,
-                                        .dither_ns = kSamplePeriod},
+        GpioOutTriggerConfig{.timing = {.period_ns = kStrobePeriod, .dither_ns = kSamplePeriod},
                              .pulse_width_ns = 100'000});
     FifoAcquisitionConfig config;
     config.read_period_ns = kStrobePeriod;

@@ -408,6 +408,55 @@ TEST(SimTruth, WithIdealChipsTheChainAddsNoError) {
   EXPECT_EQ(daemon.terminate().code, 0);
 }
 
+TEST(SimTruth, TheFifoModeAtOneKilohertzAlignsTheChipsAndAddsNoError) {
+  // config/sim-1khz.toml with ideal chips: 1 000 pairs/s through both
+  // FIFOs, sensor 2's clock 1 % fast. Aligned on sensor 1's samples, the
+  // pair's two values describe one instant, so the centripetal magnitude
+  // loses the strobe mode's skew error (0.07-0.56 deg/s RMS: see
+  // WithIdealChipsTheChainAddsNoError). 0.10 deg/s has been seen: the
+  // quantisation and the magnitude's square root near the turning points.
+  // Half a sample period of skew (gravity turning at 1.2 rad/s, 0.5 ms)
+  // adds about 0.3 deg/s at the swing's peak rate.
+  TempDir dir;
+  DaemonProcess daemon(
+      dir, SimConfig("sim-1khz.toml").set("simulation", "sensor_errors", "none").text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  std::vector<LineClient> clients;
+  clients.emplace_back(daemon.socket());
+  clients[0].read_json();
+  wait_for_uptime(clients[0], 1.5);
+  clients[0].request(R"({"cmd":"watch"})", "WATCH");
+  const std::vector<json> messages = collect(clients, 3000)[0].messages;
+  ASSERT_GT(messages.size(), 2'000u);
+  std::size_t unsettled = 0;
+  for (const json& m : messages) {
+    const auto flags = m["flags"].get<std::vector<std::string>>();
+    if (std::find(flags.begin(), flags.end(), "timing_unsettled") != flags.end()) ++unsettled;
+  }
+  EXPECT_EQ(unsettled, 0u) << "the clocks are fitted well within a second";
+  const TruthComparison c = compare_with_truth(messages);
+  ASSERT_GT(c.centripetal_used, 1'000u);
+  EXPECT_LT(c.centripetal_rms_degps, 0.2);
+  EXPECT_LT(std::abs(c.gyro_offset_ms), 0.3) << "a pair's time is its samples' instant";
+
+  LineClient probe(daemon.socket());
+  probe.read_json();
+  const json status = probe.request(R"({"cmd":"status"})", "STATUS");
+  EXPECT_EQ(status["sampling"]["mode"], "fifo");
+  EXPECT_NEAR(status["sampling"]["measured_rate_hz"].get<double>(), 1000.0, 50.0);
+  const json& fifo = status["fifo"];
+  EXPECT_TRUE(fifo["timing_established"].get<bool>()) << status.dump();
+  EXPECT_NEAR(fifo["clock_ratio"].get<double>(), 1.0 / 1.01, 1e-4);
+  EXPECT_LT(fifo["skew_estimate_us"].get<double>(), 20.0);
+  EXPECT_EQ(fifo["chips"][0]["overflows"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(fifo["chips"][1]["overflows"].get<std::uint64_t>(), 0u);
+  // One read every 5 ms, each strobing: a fifth of a wake-up per pair.
+  const double reads = fifo["wakeups"].get<double>();
+  const double pairs = status["acquisition"]["pairs"].get<double>();
+  EXPECT_LT(reads / pairs, 0.25);
+  EXPECT_EQ(daemon.terminate().code, 0) << daemon.log();
+}
+
 TEST(SimTruth, ARestartMeetsTheArmMidSwingAndIsNeverConfidentlyWrong) {
   // config/sim.toml takes the swing's phase from the wall clock, as a real
   // arm keeps swinging whatever the daemon does. Killed (as the watchdog
@@ -669,7 +718,7 @@ TEST_F(OwnDaemon, ConfigErrorsNameFileLineKeyAndValue) {
   s = run_program(with_root_flag({OMEGAD_BINARY, "--config", bad, "--foreground"}), out, err);
   EXPECT_EQ(s.code, 78) << "EX_CONFIG: a restart would not help";
   EXPECT_THAT(read_file(err), HasSubstr("sampling.rate_hz: 5000 given"));
-  for (const char* shipped : {"/config/omegad.toml", "/config/sim.toml"}) {
+  for (const char* shipped : {"/config/omegad.toml", "/config/sim.toml", "/config/sim-1khz.toml"}) {
     s = run_program({OMEGAD_BINARY, "--check-config", std::string(OMEGA_SOURCE_DIR) + shipped}, out,
                     err);
     EXPECT_EQ(s.code, 0) << shipped << ": " << read_file(err);

@@ -79,7 +79,9 @@ inline std::string read_file(const std::string& path) {
 /// config/sim.toml with "table.key" overrides, as TOML text.
 class SimConfig {
  public:
-  SimConfig() : root_(toml::parse_file(std::string(OMEGA_SOURCE_DIR) + "/config/sim.toml")) {}
+  /// One of the shipped configurations in config/.
+  explicit SimConfig(const std::string& file = "sim.toml")
+      : root_(toml::parse_file(std::string(OMEGA_SOURCE_DIR) + "/config/" + file)) {}
 
   template <typename T>
   SimConfig& set(const std::string& table, const std::string& key, T value) {
