@@ -9,7 +9,12 @@
 //    each tick-to-tick interval is from the period (p50, p99, max);
 //  - the daemon's CPU use over the run (utime + stime from /proc, in % of
 //    one core), its resident size before any client and at the end, and
-//    the messages each client lost.
+//    the messages each client lost;
+//  - the sampling thread's wake-ups (its context switches, voluntary and
+//    not, from /proc/PID/task/TID/status), per pair.
+// --mode fifo runs config/sim-1khz.toml's FIFO path instead: every sample
+// of sensor 1 a pair, both FIFOs drained every --read-period-ms; a pair's
+// t_mono_ns is then its samples' instant, so the latency is from the sample.
 // The clients live in this process, on one epoll thread. On a two-core
 // machine they compete with the daemon for the CPU: the figures are an upper
 // bound on what a dedicated Pi core would show. docs/performance.md.
@@ -17,6 +22,7 @@
 // Usage: omega_latency_bench [--rate HZ] [--clients N] [--seconds S]
 //                            [--trigger timer|gpio-out] [--bus-khz K]
 //                            [--sched-fifo] [--omegad PATH]
+//                            [--mode strobe|fifo] [--read-period-ms P]
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
@@ -59,7 +65,32 @@ struct Options {
   int bus_khz = 400;
   bool sched_fifo = false;
   std::string omegad = OMEGAD_BINARY;
+  std::string mode = "strobe";
+  double read_period_ms = 5.0;
 };
+
+/// Context switches of the daemon's thread named `name` (its wake-ups: a
+/// thread that sleeps and wakes switches out once per sleep), -1 if none.
+long long thread_switches(pid_t pid, const std::string& name) {
+  std::error_code ec;
+  const std::string task = "/proc/" + std::to_string(pid) + "/task";
+  for (auto it = std::filesystem::directory_iterator(task, ec);
+       !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+    std::ifstream comm(it->path() / "comm");
+    std::string thread_name;
+    std::getline(comm, thread_name);
+    if (thread_name != name) continue;
+    std::ifstream in(it->path() / "status");
+    long long total = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("ctxt_switches:") != std::string::npos) {
+        total += std::strtoll(line.c_str() + line.find(':') + 1, nullptr, 10);
+      }
+    }
+    return total;
+  }
+  return -1;
+}
 
 /// The daemon's CPU time (utime + stime, clock ticks) from /proc/PID/stat.
 double cpu_seconds(pid_t pid) {
@@ -214,6 +245,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(10, 1000));
   app.add_flag("--sched-fifo", o.sched_fifo, "[realtime] sched_fifo = true (needs CAP_SYS_NICE)");
   app.add_option("--omegad", o.omegad, "the omegad binary");
+  app.add_option("--mode", o.mode, "strobe (one strobe and two reads per pair) or fifo")
+      ->check(CLI::IsMember({"strobe", "fifo"}));
+  app.add_option("--read-period-ms", o.read_period_ms, "fifo: how often the FIFOs are drained")
+      ->check(CLI::Range(1.0, 50.0));
   CLI11_PARSE(app, argc, argv);
 
   char pattern[] = "/tmp/omega-latency-XXXXXX";
@@ -223,7 +258,15 @@ int main(int argc, char** argv) {
   }
   const std::filesystem::path dir(pattern);
   const std::string socket = (dir / "omegad.sock").string();
-  toml::table config = toml::parse_file(std::string(OMEGA_SOURCE_DIR) + "/config/sim.toml");
+  const bool fifo = o.mode == "fifo";
+  toml::table config = toml::parse_file(std::string(OMEGA_SOURCE_DIR) +
+                                        (fifo ? "/config/sim-1khz.toml" : "/config/sim.toml"));
+  if (fifo) {
+    // Every sample of sensor 1 is a pair: the chips run at the pair rate.
+    config["sensors"].as_table()->insert_or_assign("sample_rate_hz", o.rate_hz);
+    config["sampling"].as_table()->insert_or_assign("read_period_ms", o.read_period_ms);
+    if (o.trigger == "timer") o.trigger = "gpio-out";  // the FIFO mode needs strobes
+  }
   config["sampling"].as_table()->insert_or_assign("rate_hz", o.rate_hz);
   config["output"].as_table()->insert_or_assign("max_rate_hz", o.rate_hz);
   config["trigger"].as_table()->insert_or_assign("mode", o.trigger);
@@ -284,6 +327,7 @@ int main(int argc, char** argv) {
   const std::int64_t start = mono_ns() + 1'000'000'000;
   const std::int64_t end = start + static_cast<std::int64_t>(o.seconds * 1e9);
   double cpu_start = -1.0;
+  long long switches_start = -1;
   long rss_start = -1;
   long fds_start = -1;
   DaemonCounts counts_start;
@@ -297,6 +341,7 @@ int main(int argc, char** argv) {
   for (std::int64_t now = mono_ns(); now < end; now = mono_ns()) {
     if (cpu_start < 0.0 && now >= start) {
       cpu_start = cpu_seconds(pid);
+      switches_start = thread_switches(pid, "omegad-sampler");
       rss_start = rss_kib(pid);
       fds_start = open_fds(pid);
       counts_start = daemon_counts(socket);
@@ -343,6 +388,7 @@ int main(int argc, char** argv) {
     }
   }
   const double cpu_used = cpu_seconds(pid) - cpu_start;
+  const long long switches = thread_switches(pid, "omegad-sampler") - switches_start;
   const long rss_clients = rss_kib(pid);
   const long fds_end = open_fds(pid);
   const DaemonCounts counts_end = daemon_counts(socket);
@@ -362,6 +408,10 @@ int main(int argc, char** argv) {
   const Percentiles latency = percentiles(latency_us);
   const Percentiles jitter = percentiles(jitter_us);
   const Percentiles software = percentiles(software_us);
+  const double pairs_measured = static_cast<double>(counts_end.pairs - counts_start.pairs);
+  std::printf("%s mode: the sampling thread woke %.3f times per pair (%lld in %.0f pairs)\n",
+              o.mode.c_str(), static_cast<double>(switches) / pairs_measured, switches,
+              pairs_measured);
   std::printf(
       "rate %d Hz, %s trigger, %d kHz bus%s, %d clients, %.0f s: latency p50 %.0f us, p99 %.0f us, "
       "max %.0f us; "

@@ -69,6 +69,8 @@ std::uint64_t Sampler::collect_calibration() {
 }
 
 void Sampler::run() {
+  // Named, so that top -H and the latency bench tell it from the server.
+  prctl(PR_SET_NAME, "omegad-sampler");
   make_current_thread_realtime(config_.realtime, realtime_);
   if (!realtime_.sched_fifo) prctl(PR_SET_TIMERSLACK, kTimerSlackNs);
   started_.store(true);
