@@ -85,10 +85,7 @@ class FifoAcquisition final : public PairSource {
   [[nodiscard]] const FifoAcquisitionConfig& config() const noexcept { return config_; }
 
  private:
-  using Counter = std::atomic<std::uint64_t>;
-  static void bump(Counter& counter, std::uint64_t n = 1) noexcept {
-    counter.store(counter.load(std::memory_order_relaxed) + n, std::memory_order_relaxed);
-  }
+  using Counter = AcquisitionCounter;
   /// Waits to the next read, giving the aligner every strobe on the way.
   /// False when the trigger was stopped.
   bool wait_for_read() noexcept;

@@ -88,6 +88,13 @@ struct AcquisitionCounters {
   DurationStats tick_interval_error;
 };
 
+/// A counter with one writer, read from any thread.
+using AcquisitionCounter = std::atomic<std::uint64_t>;
+inline void bump(AcquisitionCounter& counter, std::uint64_t n = 1) noexcept {
+  // One writer: a plain load and store, no locked read-modify-write.
+  counter.store(counter.load(std::memory_order_relaxed) + n, std::memory_order_relaxed);
+}
+
 /// Where the sampling thread gets its pairs: one strobe and two reads per
 /// pair (SyncAcquisition), or both chips' FIFOs aligned (FifoAcquisition).
 class PairSource {
@@ -110,11 +117,7 @@ class SyncAcquisition final : public PairSource {
   [[nodiscard]] const AcquisitionConfig& config() const noexcept { return config_; }
 
  private:
-  using Counter = std::atomic<std::uint64_t>;
-  static void bump(Counter& counter, std::uint64_t n = 1) noexcept {
-    // One writer: a plain load and store, no locked read-modify-write.
-    counter.store(counter.load(std::memory_order_relaxed) + n, std::memory_order_relaxed);
-  }
+  using Counter = AcquisitionCounter;
 
   Trigger& trigger_;
   std::array<Sensor*, 2> sensors_;

@@ -117,30 +117,44 @@ double skew_ns(const AlignedPair& p) {
   return (p.imu[1].accel_mps2.x() - p.imu[0].accel_mps2.x()) * 1e9;
 }
 
+/// The pairs from `from_ns` on: how many had their timing established, the
+/// RMS skew of those, and how many had not.
+struct SettledSkew {
+  std::size_t pairs = 0;
+  double rms_ns = 0.0;
+  std::size_t unestablished = 0;
+};
+SettledSkew settled_skew(const std::vector<AlignedPair>& pairs, MonoNs from_ns) {
+  SettledSkew s;
+  double sum2 = 0.0;
+  for (const AlignedPair& p : pairs) {
+    if (p.t_ns < from_ns) continue;
+    if (!p.timing_established) {
+      ++s.unestablished;
+      continue;
+    }
+    sum2 += skew_ns(p) * skew_ns(p);
+    ++s.pairs;
+  }
+  if (s.pairs > 0) s.rms_ns = std::sqrt(sum2 / static_cast<double>(s.pairs));
+  return s;
+}
+
 TEST(FifoAlignment, ClocksTwoPercentApartPairWithinTwentyMicroseconds) {
   const AlignmentRun r = align(
       {StreamChip{123'456.0, kAlignPeriodNs * 0.99}, StreamChip{789'012.0, kAlignPeriodNs * 1.01}},
       20.0);
   ASSERT_TRUE(r.status.established[0] && r.status.established[1]);
-  double sum2 = 0.0;
+  const SettledSkew s = settled_skew(r.pairs, kStartNs + 2'000'000'000);
+  ASSERT_GT(s.pairs, 15'000u);
+  EXPECT_EQ(s.unestablished, 0u);
+  EXPECT_LT(s.rms_ns, 20e3) << "RMS skew in ns";
   double worst_time_error = 0.0;
-  std::size_t n = 0;
-  std::size_t unestablished_after_2s = 0;
   for (const AlignedPair& p : r.pairs) {
     if (p.t_ns < kStartNs + 2'000'000'000) continue;
-    if (!p.timing_established) {
-      ++unestablished_after_2s;
-      continue;
-    }
-    sum2 += skew_ns(p) * skew_ns(p);
     worst_time_error = std::max(
         worst_time_error, std::abs(static_cast<double>(p.t_ns) - p.imu[0].accel_mps2.x() * 1e9));
-    ++n;
   }
-  ASSERT_GT(n, 15'000u);
-  EXPECT_EQ(unestablished_after_2s, 0u);
-  const double rms = std::sqrt(sum2 / static_cast<double>(n));
-  EXPECT_LT(rms, 20e3) << "RMS skew " << rms << " ns";
   EXPECT_LT(worst_time_error, 100e3) << "a pair's time is its sample's instant";
   EXPECT_NEAR(r.status.clock_ratio, 1.01 / 0.99, 1e-5);
   EXPECT_NEAR(r.status.period_ns[0], kAlignPeriodNs * 0.99, 10.0);
@@ -179,26 +193,15 @@ TEST(FifoAlignment, BeforeTheClocksAreFittedPairsAreFlaggedAndWithinAPeriod) {
 }
 
 TEST(FifoAlignment, AClockThatDriftsStaysAligned) {
-  // 1 % fast, and 4 ppm faster each second: the internal oscillator's
-  // temperature coefficient (PS 6.4: -2 to +1 % over -40 to 85 degC) on a
-  // board warming by a degree a minute.
+  // 1 % fast, and 4 ppm faster each second: a clock that moves by a few
+  // per cent over the chip's temperature range (its product specification's
+  // electrical characteristics) on a board warming by a degree a minute.
   const AlignmentRun r = align(
       {StreamChip{0.0, kAlignPeriodNs * 0.99, 4e-6}, StreamChip{500'000.0, kAlignPeriodNs}}, 20.0);
-  double sum2 = 0.0;
-  std::size_t n = 0;
-  std::size_t unestablished = 0;
-  for (const AlignedPair& p : r.pairs) {
-    if (p.t_ns < kStartNs + 2'000'000'000) continue;
-    if (!p.timing_established) {
-      ++unestablished;
-      continue;
-    }
-    sum2 += skew_ns(p) * skew_ns(p);
-    ++n;
-  }
-  ASSERT_GT(n, 15'000u);
-  EXPECT_LT(std::sqrt(sum2 / static_cast<double>(n)), 20e3);
-  EXPECT_LT(unestablished, 1'000u) << "a drifting clock is refitted, not lost for long";
+  const SettledSkew s = settled_skew(r.pairs, kStartNs + 2'000'000'000);
+  ASSERT_GT(s.pairs, 15'000u);
+  EXPECT_LT(s.rms_ns, 20e3);
+  EXPECT_LT(s.unestablished, 1'000u) << "a drifting clock is refitted, not lost for long";
 }
 
 TEST(FifoAlignment, AStreamThatRestartsIsFlaggedUntilItsClockIsFittedAgain) {
@@ -216,22 +219,18 @@ TEST(FifoAlignment, AStreamThatRestartsIsFlaggedUntilItsClockIsFittedAgain) {
             });
   EXPECT_EQ(r.status.restarts[1], 2u);
   bool flagged_after_restart = false;
-  double sum2 = 0.0;
-  std::size_t n = 0;
   for (const AlignedPair& p : r.pairs) {
     if (p.t_ns > kStartNs + 3'000'000'000 && p.t_ns < kStartNs + 3'100'000'000 &&
         !p.timing_established) {
       flagged_after_restart = true;
     }
-    // Once its window is full again (256 tags at 200 Hz: 1.3 s).
-    if (p.t_ns > kStartNs + 6'000'000'000 && p.timing_established) {
-      sum2 += skew_ns(p) * skew_ns(p);
-      ++n;
-    }
   }
   EXPECT_TRUE(flagged_after_restart);
-  ASSERT_GT(n, 1'000u);
-  EXPECT_LT(std::sqrt(sum2 / static_cast<double>(n)), 20e3);
+  // Once its window is full again (256 tags at 200 Hz: 1.3 s).
+  const SettledSkew s = settled_skew(r.pairs, kStartNs + 6'000'000'000);
+  ASSERT_GT(s.pairs, 1'000u);
+  EXPECT_EQ(s.unestablished, 0u);
+  EXPECT_LT(s.rms_ns, 20e3);
 }
 
 TEST(FifoAlignment, AChipThatStopsDeliveringDoesNotStallThePairs) {
