@@ -134,7 +134,8 @@ void FifoAcquisition::drain(std::size_t chip) noexcept {
       started_[chip] = true;
     }
     for (std::size_t i = 0; i < d.frames; ++i) {
-      frames_[i] = FifoFrame{reads_[i].raw, reads_[i].si, reads_[i].fsync_tag};
+      frames_[i] = FifoFrame{reads_[i].raw, reads_[i].si, reads_[i].fsync_tag, reads_[i].stale};
+      if (reads_[i].stale) bump(stale_[chip]);
     }
     aligner_.add_batch({.chip = chip,
                         .restarted = restarted,
@@ -174,7 +175,8 @@ void FifoAcquisition::fill(const AlignedPair& aligned, SamplePair& out) noexcept
   }
   previous_pair_ns_ = aligned.t_ns;
   previous_index_ = aligned.index;
-  if (aligned.partner_missing) {
+  if (aligned.partner_missing || aligned.stale) {
+    // No sensor 2 value near this instant, or a frozen output: not data.
     flags |= kPairSensorFault;
     bump(sensor_faults_);
   }
@@ -221,6 +223,7 @@ AcquisitionCounters FifoAcquisition::counters() const noexcept {
   for (std::size_t i = 0; i < 2; ++i) {
     c.read_failures[i] = get(read_failures_[i]);
     c.not_ready[i] = get(not_ready_[i]);
+    c.stale[i] = get(stale_[i]);
   }
   return c;
 }

@@ -15,7 +15,9 @@
 //                        may be a sample period apart.
 //  kPairAfterMissedTick  chip 0's samples were lost before this one (a FIFO
 //                        that overflowed or a drain that failed).
-//  kPairSensorFault      chip 1 had no sample near this instant.
+//  kPairSensorFault      chip 1 had no sample near this instant, or a frame
+//                        the pair comes from repeats the ones before it bit
+//                        for bit (a frozen output; counted as stale).
 //  kPairSensorRecovered  chip 0's first sample after its FIFO restarted.
 //
 // next() hands out the pairs of the last drain, one per call, and drains
@@ -118,6 +120,7 @@ class FifoAcquisition final : public PairSource {
   Counter trigger_errors_{0};
   std::array<Counter, 2> read_failures_{};
   std::array<Counter, 2> not_ready_{};
+  std::array<Counter, 2> stale_{};  ///< frames found frozen
   Counter wakeups_{0};
   Counter late_wakeups_{0};
   std::array<Counter, 2> frames_drained_{};

@@ -13,6 +13,9 @@ struct SensorRead {
   ImuSample si;
   std::uint8_t fsync_tag = 0;  ///< the latched FSYNC bit, where EXT_SYNC_SET put it
   MonoNs done_ns = 0;          ///< when the block read completed
+  /// FIFO frames only: this frame and the ones before it repeat bit for bit
+  /// (Mpu9150Config::repeats_before_stale): a frozen output, not data.
+  bool stale = false;
 };
 
 enum class SensorReadStatus : std::uint8_t {

@@ -33,6 +33,7 @@ struct FifoFrame {
   RawImu raw;
   ImuSample si;
   std::uint8_t fsync_tag = 0;
+  bool stale = false;  ///< the chip's output froze: this frame repeats the ones before it
 };
 
 /// One drain of one chip's FIFO.
@@ -60,6 +61,8 @@ struct AlignedPair {
   /// delivering): chip 1's values are zero and must not be used.
   bool partner_missing = false;
   bool stream_start = false;  ///< chip 0's first sample after its stream (re)started
+  /// A frame the pair's values come from was stale (FifoFrame::stale).
+  bool stale = false;
 };
 
 struct AlignmentConfig {

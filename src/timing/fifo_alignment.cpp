@@ -135,6 +135,7 @@ bool FifoAligner::next_pair(AlignedPair& out) noexcept {
   out.raw[0] = sample.frame.raw;
   out.imu[0] = sample.frame.si;
   out.fsync_tag[0] = sample.frame.fsync_tag;
+  out.stale = sample.frame.stale;
   out.stream_start = first.fresh;
   first.fresh = false;
   out.timing_established = timing_established();
@@ -176,6 +177,7 @@ void FifoAligner::fill_partner(double t, AlignedPair& out) noexcept {
       out.raw[1] = lerp(before.frame.raw, after.frame.raw, f);
       out.imu[1] = lerp(before.frame.si, after.frame.si, f);
       out.fsync_tag[1] = f < 0.5 ? before.frame.fsync_tag : after.frame.fsync_tag;
+      out.stale = out.stale || before.frame.stale || after.frame.stale;
       return;
     }
   }
@@ -190,6 +192,7 @@ void FifoAligner::fill_partner(double t, AlignedPair& out) noexcept {
   out.raw[1] = nearest.frame.raw;
   out.imu[1] = nearest.frame.si;
   out.fsync_tag[1] = nearest.frame.fsync_tag;
+  out.stale = out.stale || nearest.frame.stale;
 }
 
 AlignmentStatus FifoAligner::status() const noexcept {

@@ -207,5 +207,33 @@ TEST(FifoAcquisitionOnFakeChips, AStallLongerThanTheFifoIsFlaggedAndRecovered) {
   EXPECT_EQ(after.back().flags & kPairTimingUnsettled, 0u);
 }
 
+TEST(FifoAcquisitionOnFakeChips, AFrozenOutputIsAFaultNotData) {
+  FifoRig rig(0.0, 2'000.0);
+  std::vector<SamplePair> pairs = rig.run_until(kFifoStart + 2'000'000'000);
+  const MonoNs frozen_at = rig.clock.now();
+  rig.chip_b.set_stuck_output(true);
+  std::vector<SamplePair> more = rig.run_until(kFifoStart + 2'500'000'000);
+  const MonoNs moving_at = rig.clock.now();
+  rig.chip_b.set_stuck_output(false);
+  pairs.insert(pairs.end(), more.begin(), more.end());
+  more = rig.run_until(kFifoStart + 3'000'000'000);
+  pairs.insert(pairs.end(), more.begin(), more.end());
+  // From the third repeat on (repeats_before_stale) a pair sampled while
+  // sensor 2 was frozen is a fault; before and after, none is.
+  std::size_t faults = 0;
+  for (const SamplePair& p : pairs) {
+    const bool fault = (p.flags & kPairSensorFault) != 0;
+    if (p.tick_ns > frozen_at + 4'000'000 && p.tick_ns < moving_at) {
+      EXPECT_TRUE(fault) << "seq " << p.seq;
+      ++faults;
+    } else if (p.tick_ns < frozen_at || p.tick_ns > moving_at + 2'000'000) {
+      EXPECT_FALSE(fault) << "seq " << p.seq;
+    }
+  }
+  EXPECT_GT(faults, 400u);
+  EXPECT_GT(rig.acquisition->counters().stale[1], 400u);
+  EXPECT_EQ(rig.acquisition->counters().stale[0], 0u);
+}
+
 }  // namespace
 }  // namespace omega
