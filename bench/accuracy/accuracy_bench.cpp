@@ -19,7 +19,16 @@
 //   run:      RMS over the whole run
 //   sign:     samples where the estimate claims a sign (|omega| > 3 sigma)
 //             and the reference has the other sign
-// Usage: omega_accuracy_bench [--seeds N] [--first-seed S] [--markdown]
+//
+// --fifo: the 1 kHz cells through the FIFO mode's alignment instead. Sensor
+// 1 samples at 1 kHz, sensor 2 on a clock 1 % fast at an unrelated phase;
+// strobes every 5 ms (dithered over a sample period) tag one sample of each
+// stream, a drain every 5 ms hands both streams to the core's FifoAligner,
+// and its pairs go through the same pipeline. Beside each cell: the same
+// chips sampled together at sensor 1's instants, so the difference is what
+// the alignment costs.
+//
+// Usage: omega_accuracy_bench [--seeds N] [--first-seed S] [--markdown] [--fifo]
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -28,12 +37,14 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "../common/article_run.hpp"
 #include "omega/bessel.hpp"
+#include "omega/fifo_alignment.hpp"
 #include "omega/metrics.hpp"
 #include "omega/pipeline.hpp"
 #include "omega/sim/imu_errors.hpp"
@@ -105,6 +116,23 @@ class DelayedMotion final : public omega::sim::MotionProfile {
   double delay_;
 };
 
+/// One pipeline output and the truth at its instant, into the series.
+void record(const omega::PipelineOutput& out, double truth, omega::BesselFilter& reference_filter,
+            bool measured, Series& s) {
+  using namespace omega;
+  const double reference = reference_filter.filter(truth);
+  if (!measured) return;
+  if ((out.fused.flags & kEstInconsistent) != 0) ++s.inconsistent;
+  const Estimate* est[3] = {&out.fused, &out.centripetal, &out.tangential};
+  for (int e = 0; e < 3; ++e) {
+    s.omega[e].push_back(est[e]->omega);
+    s.sigma[e].push_back(est[e]->sigma);
+  }
+  s.reference.push_back(reference);
+  s.truth.push_back(truth);
+  s.peak = std::max(s.peak, std::abs(reference));
+}
+
 Series run_once(double rate_hz, double baseline_m, double release_deg, std::uint64_t seed) {
   using namespace omega;
   auto pendulum = std::make_shared<sim::PendulumMotion>(sim::article_pendulum(release_deg));
@@ -124,19 +152,95 @@ Series run_once(double rate_hz, double baseline_m, double release_deg, std::uint
   s.reference.reserve(count);
   for (std::uint64_t k = 0; k < hold + count; ++k) {
     const sim::SimPair sp = generator.at(k);
-    const double truth = sp.truth.state.omega.y();
-    const double reference = reference_filter.filter(truth);
-    const PipelineOutput out = pipeline.process(sp.pair);
-    if (k < hold) continue;
-    if ((out.fused.flags & kEstInconsistent) != 0) ++s.inconsistent;
-    const Estimate* est[3] = {&out.fused, &out.centripetal, &out.tangential};
-    for (int e = 0; e < 3; ++e) {
-      s.omega[e].push_back(est[e]->omega);
-      s.sigma[e].push_back(est[e]->sigma);
+    record(pipeline.process(sp.pair), sp.truth.state.omega.y(), reference_filter, k >= hold, s);
+  }
+  return s;
+}
+
+constexpr double kFifoRateHz = 1000.0;
+constexpr double kFifoSensor2ClockError = 0.01;  ///< sensor 2's clock, 1 % fast
+constexpr omega::MonoNs kFifoReadPeriodNs = 5'000'000;
+constexpr double kFifoSensor2PhaseS = 0.000437;  ///< sensor 2's first sample after sensor 1's
+
+/// The run through the FIFO mode's alignment (see the file comment). Sensor
+/// 1's stream is the generator at 1 kHz; sensor 2's is a second generator of
+/// the same rig and seed on its own clock, its motion shifted by its phase.
+Series run_once_fifo(double baseline_m, double release_deg, std::uint64_t seed) {
+  using namespace omega;
+  auto pendulum = std::make_shared<sim::PendulumMotion>(sim::article_pendulum(release_deg));
+  const sim::ErrorSigmas sigmas = sim::ErrorSigmas::residual_after_calibration();
+  const sim::PairGenerator first =
+      bench::article_generator(std::make_shared<DelayedMotion>(pendulum, kHoldSeconds), baseline_m,
+                               sigmas, kFifoRateHz, seed);
+  // Sensor 2's sample m falls at phase + m * its period: its own sim time
+  // m * period is the first generator's time minus the phase.
+  const sim::PairGenerator second = bench::article_generator(
+      std::make_shared<DelayedMotion>(pendulum, kHoldSeconds - kFifoSensor2PhaseS), baseline_m,
+      sigmas, kFifoRateHz * (1.0 + kFifoSensor2ClockError), seed);
+  const auto phase_ns = static_cast<MonoNs>(std::llround(kFifoSensor2PhaseS * 1e9));
+  const PipelineConfig config = bench::article_pipeline_config(first);
+  Pipeline pipeline(config);
+  BesselFilter reference_filter = bench::reference_filter(config, 0.0);
+
+  AlignmentConfig alignment;
+  alignment.nominal_period_ns = 1e9 / kFifoRateHz;
+  FifoAligner aligner(alignment);
+  std::mt19937_64 dither_rng(seed);
+  std::uniform_real_distribution<double> dither(0.0, alignment.nominal_period_ns);
+
+  const auto hold_ns = static_cast<MonoNs>(kHoldSeconds * 1e9);
+  const auto end_ns = hold_ns + static_cast<MonoNs>(kRunSeconds * 1e9);
+  const std::array<const sim::PairGenerator*, 2> generators{&first, &second};
+  const std::array<MonoNs, 2> offsets{0, phase_ns};
+  std::array<std::uint64_t, 2> next{0, 0};
+  std::array<MonoNs, 2> previous{-1, -1};
+  std::vector<MonoNs> edges;
+  std::size_t edges_seen[2] = {0, 0};
+  std::vector<FifoFrame> frames;
+  Series s;
+  for (MonoNs now = kFifoReadPeriodNs; now <= end_ns + 100'000'000; now += kFifoReadPeriodNs) {
+    // The read strobes first, a dithered moment after its deadline.
+    const auto edge = now + static_cast<MonoNs>(dither(dither_rng));
+    edges.push_back(edge);
+    aligner.add_strobe(edge - 1'000, edge + 1'000);
+    const MonoNs drain = edge + 150'000;
+    for (std::size_t c = 0; c < 2; ++c) {
+      frames.clear();
+      for (;;) {
+        const MonoNs t = offsets[c] + generators[c]->tick_of(next[c]);
+        if (t > drain) break;
+        const sim::SimPair sp = generators[c]->at(next[c]);
+        FifoFrame f{sp.pair.raw[c], sp.pair.imu[c], 0, false};
+        // The first sample after an edge latches it.
+        while (edges_seen[c] < edges.size() && edges[edges_seen[c]] <= t) {
+          if (edges[edges_seen[c]] > previous[c]) f.fsync_tag = 1;
+          ++edges_seen[c];
+        }
+        frames.push_back(f);
+        previous[c] = t;
+        ++next[c];
+      }
+      aligner.add_batch({.chip = c,
+                         .restarted = next[c] == frames.size(),
+                         .counted_ns = drain,
+                         .frames_left = 0,
+                         .frames = frames});
     }
-    s.reference.push_back(reference);
-    s.truth.push_back(truth);
-    s.peak = std::max(s.peak, std::abs(reference));
+    AlignedPair aligned;
+    while (aligner.next_pair(aligned)) {
+      if (aligned.t_ns >= end_ns) break;
+      SamplePair pair;
+      pair.seq = static_cast<std::uint64_t>(aligned.index);
+      pair.tick_ns = aligned.t_ns;
+      pair.raw = aligned.raw;
+      pair.imu = aligned.imu;
+      pair.fsync_tag = aligned.fsync_tag;
+      pair.flags = aligned.partner_missing ? kPairSensorFault : kPairHardwareSync;
+      const PipelineOutput out = pipeline.process(pair);
+      const double truth =
+          first.at(static_cast<std::uint64_t>(aligned.index)).truth.state.omega.y();
+      record(out, truth, reference_filter, aligned.t_ns >= hold_ns, s);
+    }
   }
   return s;
 }
@@ -183,6 +287,47 @@ int write_trace(const char* path, double rate, double baseline, double release,
   return 0;
 }
 
+/// --fifo: the 1 kHz cells, sensor 2 sampled together with sensor 1 and
+/// through the FIFO mode's alignment on its own clock.
+int fifo_table(int seeds, std::uint64_t first_seed, bool markdown) {
+  std::printf(
+      "The 1 kHz cells through the FIFO mode (sensor 2's clock 1 %% fast, aligned on sensor 1's "
+      "samples) beside the same chips sampled together; fused estimate, deg/s, %d seeds "
+      "pooled.\n\n",
+      seeds);
+  std::printf(markdown
+                  ? "| D m | rel. | together min | max | run | cov 2σ | FIFO min | max | run | "
+                    "cov 2σ | sign errors (together/FIFO) |\n|---|---|---|---|---|---|---|---|"
+                    "---|---|---|\n"
+                  : "%6s %4s | %7s %7s %7s %6s | %7s %7s %7s %6s | %s\n",
+              "D m", "rel", "t.min", "t.max", "t.run", "t.cov", "f.min", "f.max", "f.run", "f.cov",
+              "sign t/f");
+  for (int di = 0; di < 3; ++di) {
+    for (int ri = 0; ri < 3; ++ri) {
+      const double baseline = omega::sim::kArticleBaselines[static_cast<std::size_t>(di)];
+      const double release = omega::sim::kArticleReleaseAnglesDeg[static_cast<std::size_t>(ri)];
+      std::array<Accumulator, 3> together{};
+      std::array<Accumulator, 3> fifo{};
+      for (int k = 0; k < seeds; ++k) {
+        const std::uint64_t seed = first_seed + static_cast<std::uint64_t>(k);
+        accumulate(run_once(kFifoRateHz, baseline, release, seed), kFifoRateHz, together);
+        accumulate(run_once_fifo(baseline, release, seed), kFifoRateHz, fifo);
+      }
+      const Accumulator& t = together[0];
+      const Accumulator& f = fifo[0];
+      std::printf(markdown
+                      ? "| %.3f | %.0f° | %.3f | %.3f | %.3f | %.1f %% | %.3f | %.3f | %.3f | "
+                        "%.1f %% | %ld/%ld |\n"
+                      : "%6.3f %4.0f | %7.3f %7.3f %7.3f %5.1f%% | %7.3f %7.3f %7.3f %5.1f%% | "
+                        "%ld/%ld\n",
+                  baseline, release, t.min_rms(), t.max_rms(), t.run_rms(), 100.0 * t.coverage(),
+                  f.min_rms(), f.max_rms(), f.run_rms(), 100.0 * f.coverage(), t.sign_errors(),
+                  f.sign_errors());
+    }
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
   if (argc == 7 && std::strcmp(argv[1], "--trace") == 0) {
     return write_trace(argv[2], std::atof(argv[3]), std::atof(argv[4]), std::atof(argv[5]),
@@ -191,6 +336,7 @@ int main(int argc, char** argv) {
   int seeds = 5;
   std::uint64_t first_seed = 1;
   bool markdown = false;
+  bool fifo = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) {
       seeds = std::max(1, std::atoi(argv[++i]));
@@ -198,19 +344,23 @@ int main(int argc, char** argv) {
       first_seed = std::strtoull(argv[++i], nullptr, 10);
     } else if (std::strcmp(argv[i], "--markdown") == 0) {
       markdown = true;
+    } else if (std::strcmp(argv[i], "--fifo") == 0) {
+      fifo = true;
     } else {
       std::fprintf(stderr,
-                   "usage: %s [--seeds N] [--first-seed S] [--markdown]\n"
+                   "usage: %s [--seeds N] [--first-seed S] [--markdown] [--fifo]\n"
                    "       %s --trace FILE.csv RATE_HZ BASELINE_M RELEASE_DEG SEED\n"
                    "  --seeds N       error/noise draws pooled per cell (default 5)\n"
                    "  --first-seed S  first seed (default 1); seeds are S .. S+N-1\n"
                    "  --markdown      print the table as Markdown\n"
+                   "  --fifo          the 1 kHz cells through the FIFO mode's alignment\n"
                    "  --trace         write one run's time series as CSV instead\n",
                    argv[0], argv[0]);
       return 2;
     }
   }
 
+  if (fifo) return fifo_table(seeds, first_seed, markdown);
   const auto started = std::chrono::steady_clock::now();
   const char* sep = markdown ? " | " : "  ";
   std::printf(

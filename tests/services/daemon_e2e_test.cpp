@@ -447,7 +447,12 @@ TEST(SimTruth, TheFifoModeAtOneKilohertzAlignsTheChipsAndAddsNoError) {
   const json& fifo = status["fifo"];
   EXPECT_TRUE(fifo["timing_established"].get<bool>()) << status.dump();
   EXPECT_NEAR(fifo["clock_ratio"].get<double>(), 1.0 / 1.01, 1e-4);
-  EXPECT_LT(fifo["skew_estimate_us"].get<double>(), 20.0);
+  // The estimate is the clock fits' worst-case bounds over sqrt(3), not the
+  // skew itself (which the centripetal error above bounds): the bounds widen
+  // with the time the strobe's set call takes, 9 us here and 29 us under
+  // ThreadSanitizer. A sample period (1 000 us) would be a fit gone wrong.
+  EXPECT_GT(fifo["skew_estimate_us"].get<double>(), 0.0);
+  EXPECT_LT(fifo["skew_estimate_us"].get<double>(), 100.0);
   EXPECT_EQ(fifo["chips"][0]["overflows"].get<std::uint64_t>(), 0u);
   EXPECT_EQ(fifo["chips"][1]["overflows"].get<std::uint64_t>(), 0u);
   // One read every 5 ms, each strobing: a fifth of a wake-up per pair.
