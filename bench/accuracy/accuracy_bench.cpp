@@ -197,6 +197,7 @@ Series run_once_fifo(double baseline_m, double release_deg, std::uint64_t seed) 
   std::vector<MonoNs> edges;
   std::size_t edges_seen[2] = {0, 0};
   std::vector<FifoFrame> frames;
+  std::vector<double> first_truth;  ///< the true rate at each of sensor 1's samples
   Series s;
   for (MonoNs now = kFifoReadPeriodNs; now <= end_ns + 100'000'000; now += kFifoReadPeriodNs) {
     // The read strobes first, a dithered moment after its deadline.
@@ -210,6 +211,7 @@ Series run_once_fifo(double baseline_m, double release_deg, std::uint64_t seed) 
         const MonoNs t = offsets[c] + generators[c]->tick_of(next[c]);
         if (t > drain) break;
         const sim::SimPair sp = generators[c]->at(next[c]);
+        if (c == 0) first_truth.push_back(sp.truth.state.omega.y());
         FifoFrame f{sp.pair.raw[c], sp.pair.imu[c], 0, false};
         // The first sample after an edge latches it.
         while (edges_seen[c] < edges.size() && edges[edges_seen[c]] <= t) {
@@ -237,9 +239,8 @@ Series run_once_fifo(double baseline_m, double release_deg, std::uint64_t seed) 
       pair.fsync_tag = aligned.fsync_tag;
       pair.flags = aligned.partner_missing ? kPairSensorFault : kPairHardwareSync;
       const PipelineOutput out = pipeline.process(pair);
-      const double truth =
-          first.at(static_cast<std::uint64_t>(aligned.index)).truth.state.omega.y();
-      record(out, truth, reference_filter, aligned.t_ns >= hold_ns, s);
+      record(out, first_truth[static_cast<std::size_t>(aligned.index)], reference_filter,
+             aligned.t_ns >= hold_ns, s);
     }
   }
   return s;

@@ -17,6 +17,10 @@ constexpr std::size_t kFramesPerDrain = mpu9150::kFifoBytes / 6 + 1;
 /// many times at most, so that one read period's work stays bounded.
 constexpr int kDrainsPerRead = 4;
 
+std::uint64_t get(const AcquisitionCounter& counter) noexcept {
+  return counter.load(std::memory_order_relaxed);
+}
+
 }  // namespace
 
 void validate(const FifoAcquisitionConfig& config) {
@@ -181,7 +185,6 @@ void FifoAcquisition::fill(const AlignedPair& aligned, SamplePair& out) noexcept
     bump(sensor_faults_);
   }
   if (aligned.stream_start && out.seq > 0) flags |= kPairSensorRecovered;
-  if (aligned.stream_start && out.seq == 0) flags &= ~kPairAfterMissedTick;
   out.flags = flags;
   bump(pairs_);
 }
@@ -211,7 +214,6 @@ AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
 }
 
 AcquisitionCounters FifoAcquisition::counters() const noexcept {
-  auto get = [](const Counter& c) { return c.load(std::memory_order_relaxed); };
   AcquisitionCounters c;
   c.ticks = get(ticks_);
   c.pairs = get(pairs_);
@@ -229,7 +231,6 @@ AcquisitionCounters FifoAcquisition::counters() const noexcept {
 }
 
 FifoReaderCounters FifoAcquisition::reader_counters() const noexcept {
-  auto get = [](const Counter& c) { return c.load(std::memory_order_relaxed); };
   FifoReaderCounters c;
   c.wakeups = get(wakeups_);
   c.late_wakeups = get(late_wakeups_);

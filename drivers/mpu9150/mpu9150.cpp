@@ -465,16 +465,8 @@ SensorReadStatus Mpu9150::read(SensorRead& out) noexcept {
   consecutive_failures_ = 0;
   const bool data_ready = !config_.data_ready_check || (block[0] & reg::kIntDataRdy) != 0;
   parse_block(block, out);  // also clears the FSYNC latch, which is no sample data
-  // Without DATA_RDY a repeat of the previous read bit for bit is a sample
-  // already seen (noise makes two real samples differ). The latch bit is left
-  // out: a stuck chip may still latch strobes.
-  const bool repeated = !config_.data_ready_check && have_previous_block_ &&
-                        std::equal(block.begin(), block.end(), previous_block_.begin());
-  std::copy(block.begin(), block.end(), previous_block_.begin());
-  have_previous_block_ = true;
-  repeats_ = repeated ? repeats_ + 1 : 0;
-  if (!data_ready || repeated) ++counters_.data_ready_misses;
-  const bool frozen = config_.repeats_before_stale != 0 && repeats_ >= config_.repeats_before_stale;
+  const bool frozen = frozen_after(block);
+  if (!data_ready) ++counters_.data_ready_misses;
   if (!data_ready || frozen) return SensorReadStatus::kStale;
   ++counters_.reads;
   if (report_recovered_) {
@@ -482,6 +474,21 @@ SensorReadStatus Mpu9150::read(SensorRead& out) noexcept {
     return SensorReadStatus::kRecovered;
   }
   return SensorReadStatus::kOk;
+}
+
+bool Mpu9150::frozen_after(std::span<const std::uint8_t> block) noexcept {
+  // Without DATA_RDY a repeat of the previous block bit for bit is a sample
+  // already seen (noise makes two real samples differ), whether read from
+  // the data registers or from the FIFO. The FSYNC latch bit, cleared by
+  // parse_block(), is left out: a stuck chip may still latch strobes.
+  const bool fits = block.size() <= previous_block_.size();  // 22 bytes at most
+  const bool repeated = fits && !config_.data_ready_check && have_previous_block_ &&
+                        std::equal(block.begin(), block.end(), previous_block_.begin());
+  if (fits) std::copy(block.begin(), block.end(), previous_block_.begin());
+  have_previous_block_ = fits;
+  repeats_ = repeated ? repeats_ + 1 : 0;
+  if (repeated) ++counters_.data_ready_misses;
+  return config_.repeats_before_stale != 0 && repeats_ >= config_.repeats_before_stale;
 }
 
 void Mpu9150::parse_block(std::span<std::uint8_t> block, SensorRead& out) noexcept {

@@ -327,6 +327,9 @@ class Mpu9150 final : public Sensor {
   void note_failed_transfer(I2cStatus status) noexcept;
   I2cStatus read_fifo_bytes(std::span<std::uint8_t> bytes) noexcept;
   void parse_block(std::span<std::uint8_t> block, SensorRead& out) noexcept;
+  /// Keeps `block` (parsed) and counts a repeat of the one before: true once
+  /// it has repeated repeats_before_stale times in a row (a frozen output).
+  bool frozen_after(std::span<const std::uint8_t> block) noexcept;
   void parse_magnetometer(std::span<const std::uint8_t> data) noexcept;
 
   Mpu9150Error identify_magnetometer() noexcept;

@@ -145,17 +145,7 @@ FifoDrain Mpu9150::read_fifo(std::span<SensorRead> out) noexcept {
     const std::span<std::uint8_t> one = bytes.subspan(i * frame, frame);
     parse_block(one, out[i]);  // clears the FSYNC latch: a stuck chip may still latch strobes
     out[i].done_ns = drain.done_ns;
-    // As for register reads: noise makes two real samples differ, so a frame
-    // equal to the one before bit for bit is a frozen output.
-    // A frame (22 bytes at most, with the magnetometer) fits previous_block_.
-    const bool fits = one.size() <= previous_block_.size();
-    const bool repeated =
-        fits && have_previous_block_ && std::equal(one.begin(), one.end(), previous_block_.begin());
-    if (fits) std::copy(one.begin(), one.end(), previous_block_.begin());
-    have_previous_block_ = fits;
-    repeats_ = repeated ? repeats_ + 1 : 0;
-    if (repeated) ++counters_.data_ready_misses;
-    out[i].stale = config_.repeats_before_stale != 0 && repeats_ >= config_.repeats_before_stale;
+    out[i].stale = frozen_after(one);
   }
   counters_.fifo_frames += drain.frames;
   counters_.reads += drain.frames;

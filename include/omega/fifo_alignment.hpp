@@ -155,7 +155,6 @@ class FifoAligner {
     bool fresh = false;  ///< the next frame of chip 0 starts a stream
     std::uint64_t restarts = 0;
     std::uint64_t dropped = 0;
-    double last_rough_ns = 0.0;
   };
 
   [[nodiscard]] double time_of(const Stream& stream, const Stored& s) const noexcept;
