@@ -1,7 +1,5 @@
 #include "acquisition/fifo_acquisition.hpp"
 
-#include <algorithm>
-#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -47,7 +45,7 @@ FifoAcquisition::FifoAcquisition(Trigger& trigger, Mpu9150& first, Mpu9150& seco
       chips_{&first, &second},
       clock_(clock),
       config_(config),
-      aligner_(config.alignment),
+      pairing_(config.alignment),
       reads_(kFramesPerDrain),
       frames_(kFramesPerDrain) {
   validate(config_);
@@ -107,7 +105,7 @@ bool FifoAcquisition::wait_for_read() noexcept {
 void FifoAcquisition::add_strobe(const Tick& tick) noexcept {
   // The edge: the trigger's own uncertainty either side, and a kernel
   // stamp's latency before it.
-  aligner_.add_strobe(tick.t_ns - tick.uncertainty_ns - config_.edge_latency_ns,
+  pairing_.add_strobe(tick.t_ns - tick.uncertainty_ns - config_.edge_latency_ns,
                       tick.t_ns + tick.uncertainty_ns);
 }
 
@@ -141,7 +139,7 @@ void FifoAcquisition::drain(std::size_t chip) noexcept {
       frames_[i] = FifoFrame{reads_[i].raw, reads_[i].si, reads_[i].fsync_tag, reads_[i].stale};
       if (reads_[i].stale) bump(stale_[chip]);
     }
-    aligner_.add_batch({.chip = chip,
+    pairing_.add_batch({.chip = chip,
                         .restarted = restarted,
                         .counted_ns = d.count_read_ns,
                         .frames_left = d.frames_left,
@@ -154,41 +152,6 @@ void FifoAcquisition::drain(std::size_t chip) noexcept {
   imu.service();
 }
 
-void FifoAcquisition::fill(const AlignedPair& aligned, SamplePair& out) noexcept {
-  out = SamplePair{};
-  out.seq = next_seq_++;
-  out.tick_ns = aligned.t_ns;
-  out.read_done_ns = drained_ns_;
-  out.fsync_tag = aligned.fsync_tag;
-  out.raw = aligned.raw;
-  out.imu = aligned.imu;
-  std::uint32_t flags = aligned.timing_established ? kPairHardwareSync : kPairTimingUnsettled;
-  if (out.seq > 0) {
-    // Within a stream the indices count the samples; across a restart only
-    // the times can tell how many were lost.
-    std::int64_t lost = aligned.index - previous_index_ - 1;
-    if (aligned.stream_start) {
-      const double steps = static_cast<double>(aligned.t_ns - previous_pair_ns_) /
-                           config_.alignment.nominal_period_ns;
-      lost = std::max<std::int64_t>(1, std::llround(steps) - 1);
-    }
-    if (lost > 0) {
-      flags |= kPairAfterMissedTick;
-      bump(missed_, static_cast<std::uint64_t>(lost));
-    }
-  }
-  previous_pair_ns_ = aligned.t_ns;
-  previous_index_ = aligned.index;
-  if (aligned.partner_missing || aligned.stale) {
-    // No sensor 2 value near this instant, or a frozen output: not data.
-    flags |= kPairSensorFault;
-    bump(sensor_faults_);
-  }
-  if (aligned.stream_start && out.seq > 0) flags |= kPairSensorRecovered;
-  out.flags = flags;
-  bump(pairs_);
-}
-
 AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
   if (!streams_started_) {
     // The chips were brought up one after the other: the first one's FIFO
@@ -197,11 +160,12 @@ AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
     for (Mpu9150* chip : chips_) (void)chip->restart_fifo();
     streams_started_ = true;
   }
-  AlignedPair aligned;
-  while (!aligner_.next_pair(aligned)) {
+  PairingNote note;
+  while (!pairing_.next(out, note)) {
     if (!wait_for_read()) return AcquireResult::kStopped;
     drain(0);
     drain(1);
+    pairing_.read_done(drained_ns_);
     if (last_frame_ns_ == 0) last_frame_ns_ = clock_.now();
     if (clock_.now() - last_frame_ns_ > config_.stall_timeout_ns) {
       bump(timeouts_);
@@ -209,7 +173,9 @@ AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
       return AcquireResult::kTimeout;
     }
   }
-  fill(aligned, out);
+  if (note.lost > 0) bump(missed_, note.lost);
+  if (note.fault) bump(sensor_faults_);
+  bump(pairs_);
   return AcquireResult::kPair;
 }
 

@@ -34,7 +34,7 @@
 #include "clock/clock.hpp"
 #include "gpio/trigger.hpp"
 #include "mpu9150/mpu9150.hpp"
-#include "omega/fifo_alignment.hpp"
+#include "omega/fifo_pairing.hpp"
 
 namespace omega {
 
@@ -82,7 +82,12 @@ class FifoAcquisition final : public PairSource {
   AcquireResult next(SamplePair& out) noexcept override;
   [[nodiscard]] AcquisitionCounters counters() const noexcept override;
   /// The sampling thread only (the aligner is not shared).
-  [[nodiscard]] AlignmentStatus alignment() const noexcept { return aligner_.status(); }
+  [[nodiscard]] AlignmentStatus alignment() const noexcept { return pairing_.status(); }
+  /// Every strobe, drain and read the pairs are made from goes to
+  /// `observer` as well (a stream recording). Before the first next().
+  void set_stream_observer(FifoStreamObserver* observer) noexcept {
+    pairing_.set_observer(observer);
+  }
   [[nodiscard]] FifoReaderCounters reader_counters() const noexcept;
   [[nodiscard]] const FifoAcquisitionConfig& config() const noexcept { return config_; }
 
@@ -93,21 +98,17 @@ class FifoAcquisition final : public PairSource {
   bool wait_for_read() noexcept;
   void add_strobe(const Tick& tick) noexcept;
   void drain(std::size_t chip) noexcept;
-  void fill(const AlignedPair& aligned, SamplePair& out) noexcept;
 
   Trigger& trigger_;
   std::array<Mpu9150*, 2> chips_;
   Clock& clock_;
   FifoAcquisitionConfig config_;
-  FifoAligner aligner_;
+  FifoPairing pairing_;
   std::vector<SensorRead> reads_;
   std::vector<FifoFrame> frames_;
   MonoNs next_read_ns_ = 0;
   MonoNs last_frame_ns_ = 0;
   std::array<MonoNs, 2> drained_ns_{};
-  std::uint64_t next_seq_ = 0;
-  MonoNs previous_pair_ns_ = 0;
-  std::int64_t previous_index_ = -1;
   std::array<bool, 2> started_{};
   bool streams_started_ = false;
 
