@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 
 #include "recording/reader.hpp"
 #include "recording/replay.hpp"
@@ -16,7 +17,11 @@ namespace omega::ctl {
 ReplayCommand::ReplayCommand(CLI::App& app)
     : Subcommand(app, "replay",
                  "Run a recording through the daemon's pipeline offline; estimates as CSV") {
-  command().add_option("FILE", file_, "A recording (omegactl record or simulate)")->required();
+  command()
+      .add_option("FILE", file_,
+                  "A recording (omegactl record or simulate, omegad [record]) or a stream "
+                  "recording (omegad [record] in FIFO mode)")
+      ->required();
   command().add_option("-o,--output", output_,
                        "Write the estimates here as CSV, columns named as the OMEGA fields");
   command().add_flag("--json", json_, "Print the summary as one JSON object, for scripts");
@@ -36,7 +41,9 @@ ReplayCommand::ReplayCommand(CLI::App& app)
 }
 
 int ReplayCommand::run(const std::string& /*socket*/) {
-  recording::RecordingReader reader(file_);
+  // A pair recording, or a stream recording whose pairs the alignment makes again.
+  const std::unique_ptr<recording::PairReader> opened = recording::open_recording(file_);
+  recording::PairReader& reader = *opened;
   recording::ReplayOverrides overrides;
   overrides.filter_order = filter_order_;
   overrides.filter_cutoff_hz = cutoff_hz_;

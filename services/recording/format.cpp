@@ -124,14 +124,26 @@ bool is_estimator_kind(std::string_view kind) noexcept {
 
 std::string format_header(const RecordingHeader& h) {
   std::string out;
+  fmt::format_to(std::back_inserter(out), "{}{}\n", kMagic, h.version);
+  out += "# docs/recording.md describes every key and column.\n";
+  append_header_keys(out, h);
+  for (std::size_t i = 0; i < kColumnCount; ++i) {
+    if (i > 0) out.push_back(',');
+    out += kColumns[i];
+  }
+  if (h.reference != ReferenceSource::kNone)
+    fmt::format_to(std::back_inserter(out), ",{}", kReferenceColumn);
+  out.push_back('\n');
+  return out;
+}
+
+void append_header_keys(std::string& out, const RecordingHeader& h) {
   auto line = [&out](std::string_view key, const auto& value) {
     fmt::format_to(std::back_inserter(out), "# {} = {}\n", key, value);
   };
   auto vec = [&out](std::string_view key, const Vec3& v) {
     fmt::format_to(std::back_inserter(out), "# {} = {} {} {}\n", key, v.x(), v.y(), v.z());
   };
-  fmt::format_to(std::back_inserter(out), "{}{}\n", kMagic, h.version);
-  out += "# docs/recording.md describes every key and column.\n";
   line("created_utc", one_line(h.created_utc));
   line("source", one_line(h.source));
   line("simulated", h.simulated);
@@ -163,14 +175,6 @@ std::string format_header(const RecordingHeader& h) {
   append_affine(out, "calibration_gyro_2", h.calibration.gyro[1]);
   line("reference", to_string(h.reference));
   for (const auto& [key, value] : h.extra) line(one_line(key), one_line(value));
-  for (std::size_t i = 0; i < kColumnCount; ++i) {
-    if (i > 0) out.push_back(',');
-    out += kColumns[i];
-  }
-  if (h.reference != ReferenceSource::kNone)
-    fmt::format_to(std::back_inserter(out), ",{}", kReferenceColumn);
-  out.push_back('\n');
-  return out;
 }
 
 void append_row(std::string& out, const RecordedPair& row, bool with_reference) {

@@ -89,6 +89,9 @@ struct RecordedPair {
 
 /// The header lines and the column line, each ended by '\n'.
 [[nodiscard]] std::string format_header(const RecordingHeader& header);
+/// The "# key = value" lines alone, without the first line and the columns
+/// (a stream recording's header holds them too).
+void append_header_keys(std::string& out, const RecordingHeader& header);
 /// One data row, ended by '\n', appended to `out`.
 void append_row(std::string& out, const RecordedPair& row, bool with_reference);
 

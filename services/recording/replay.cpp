@@ -61,7 +61,7 @@ PipelineConfig replay_config(const RecordingHeader& header, const ReplayOverride
   return config;
 }
 
-ReplayResult replay(RecordingReader& reader, const ReplayOverrides& overrides,
+ReplayResult replay(PairReader& reader, const ReplayOverrides& overrides,
                     const std::function<void(const ReplayStep&)>& sink) {
   const RecordingHeader& header = reader.header();
   ReplayResult result;
@@ -121,7 +121,7 @@ ReplayResult replay(RecordingReader& reader, const ReplayOverrides& overrides,
   return result;
 }
 
-ReplayResult replay_smoothed(RecordingReader& reader, const ReplayOverrides& overrides,
+ReplayResult replay_smoothed(PairReader& reader, const ReplayOverrides& overrides,
                              const std::function<void(const ReplayStep&, double, double)>& sink) {
   std::vector<RecordedPair> rows;
   std::vector<ReplayStep> steps;

@@ -68,14 +68,14 @@ struct ReplayResult {
                                            const ReplayOverrides& overrides);
 
 /// Replays every remaining row of `reader`, calling `sink` for each.
-ReplayResult replay(RecordingReader& reader, const ReplayOverrides& overrides,
+ReplayResult replay(PairReader& reader, const ReplayOverrides& overrides,
                     const std::function<void(const ReplayStep&)>& sink = {});
 
 /// The fixed-interval smoother (smooth.hpp) over a replay: the forward pass
 /// above, kept whole in memory, then the backward pass. `smoothed` and
 /// `smoothed_sigma` get one value per pair (NaN where there is none); with a
 /// reference, result.summary->smoothed gets its metrics.
-ReplayResult replay_smoothed(RecordingReader& reader, const ReplayOverrides& overrides,
+ReplayResult replay_smoothed(PairReader& reader, const ReplayOverrides& overrides,
                              const std::function<void(const ReplayStep&, double smoothed,
                                                       double smoothed_sigma)>& sink = {});
 

@@ -21,9 +21,13 @@ std::string current_utc() {
 
 RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader& header,
                                  bool overwrite, double flush_period_s)
-    : path_(path),
-      with_reference_(header.reference != ReferenceSource::kNone),
-      flush_period_ns_(static_cast<MonoNs>(std::llround(flush_period_s * 1e9))) {
+    : RecordingWriter(path, format_header(header), overwrite, flush_period_s) {
+  with_reference_ = header.reference != ReferenceSource::kNone;
+}
+
+RecordingWriter::RecordingWriter(const std::string& path, const std::string& header_text,
+                                 bool overwrite, double flush_period_s)
+    : path_(path), flush_period_ns_(static_cast<MonoNs>(std::llround(flush_period_s * 1e9))) {
   const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | (overwrite ? O_TRUNC : O_EXCL);
   fd_.reset(::open(path.c_str(), flags, 0644));
   if (!fd_) {
@@ -38,7 +42,7 @@ RecordingWriter::RecordingWriter(const std::string& path, const RecordingHeader&
                     path, std::strerror(error)));
   }
   buffer_.reserve(kFlushBytes + 4096);
-  buffer_ = format_header(header);
+  buffer_ = header_text;
   flush();
 }
 
@@ -53,7 +57,16 @@ void RecordingWriter::append(const RecordedPair& row) {
   if (!fd_) throw RecordingError(fmt::format("{} is closed; nothing more can be added", path_));
   append_row(buffer_, row, with_reference_);
   ++rows_;
-  const MonoNs tick = row.pair.tick_ns;
+  flush_by(row.pair.tick_ns);
+}
+
+void RecordingWriter::append_lines(std::string_view lines, MonoNs tick_ns) {
+  if (!fd_) throw RecordingError(fmt::format("{} is closed; nothing more can be added", path_));
+  buffer_ += lines;
+  flush_by(tick_ns);
+}
+
+void RecordingWriter::flush_by(MonoNs tick) {
   if (!have_flush_tick_) {
     last_flush_tick_ns_ = tick;
     have_flush_tick_ = true;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "posix/unique_fd.hpp"
 #include "recording/format.hpp"
@@ -24,6 +25,10 @@ class RecordingWriter {
   /// RecordingError naming the file, the problem and the fix.
   RecordingWriter(const std::string& path, const RecordingHeader& header, bool overwrite,
                   double flush_period_s = 1.0);
+  /// The same for a file of another layout (a stream recording):
+  /// `header_text` is written as it is, then lines go in with append_lines().
+  RecordingWriter(const std::string& path, const std::string& header_text, bool overwrite,
+                  double flush_period_s = 1.0);
   /// Flushes; errors there are lost, so call close() to see them.
   ~RecordingWriter();
   RecordingWriter(const RecordingWriter&) = delete;
@@ -32,6 +37,9 @@ class RecordingWriter {
   /// Adds one row; flushes when flush_period_s of tick time has passed since
   /// the last flush. Throws RecordingError when the disk refuses the data.
   void append(const RecordedPair& row);
+  /// Adds whole lines (each ended by '\n') that end at `tick_ns`; flushes as
+  /// append() does.
+  void append_lines(std::string_view lines, MonoNs tick_ns);
   /// Writes what is buffered and syncs it to the disk.
   void flush();
   /// flush(), then closes; further appends throw.
@@ -42,6 +50,7 @@ class RecordingWriter {
 
  private:
   void write_all(const std::string& bytes);
+  void flush_by(MonoNs tick_ns);
 
   std::string path_;
   UniqueFd fd_;

@@ -1,6 +1,7 @@
-// libFuzzer target: a recording file as omegactl replay reads it. The reader
-// returns rows or throws RecordingError naming the line; any other
-// exception escapes and is reported as a crash.
+// libFuzzer target: a recording file as omegactl replay reads it, a pair
+// recording or a stream recording (its pairs made by the FIFO alignment).
+// The reader returns rows or throws RecordingError naming the line; any
+// other exception escapes and is reported as a crash.
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -22,9 +23,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     written += static_cast<std::size_t>(n);
   }
   try {
-    omega::recording::RecordingReader reader("/proc/self/fd/" + std::to_string(fd));
+    const auto reader = omega::recording::open_recording("/proc/self/fd/" + std::to_string(fd));
     omega::recording::RecordedPair row;
-    while (reader.next(row)) {
+    while (reader->next(row)) {
     }
   } catch (const omega::recording::RecordingError&) {
   }

@@ -1,7 +1,7 @@
 # Recordings: format round trip, truncation, replay against the pipeline, the
 # Table 1 metrics, and a recording of the live simulated daemon.
 omega_add_gtest(recording_test
-  SOURCES format_test.cpp replay_test.cpp metrics_test.cpp smooth_test.cpp
+  SOURCES format_test.cpp replay_test.cpp metrics_test.cpp smooth_test.cpp streams_test.cpp
   LIBS omega_recording omega_core)
 
 # omegactl record against the real daemon: the test knows where the build put them.

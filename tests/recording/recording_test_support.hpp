@@ -68,4 +68,30 @@ inline ::testing::AssertionResult same_estimate(const Estimate& a, const Estimat
   return ::testing::AssertionSuccess();
 }
 
+/// Every field of two pairs, doubles by their bits.
+inline ::testing::AssertionResult same_pair(const SamplePair& a, const SamplePair& b) {
+  const auto differ = [&](const char* what) {
+    return ::testing::AssertionFailure() << "seq " << a.seq << ": " << what << " differs";
+  };
+  if (a.seq != b.seq) return differ("seq");
+  if (a.tick_ns != b.tick_ns) return differ("tick_ns");
+  if (a.read_done_ns != b.read_done_ns) return differ("read_done_ns");
+  if (a.fsync_tag != b.fsync_tag) return differ("fsync_tag");
+  if (a.flags != b.flags) return differ("flags");
+  for (std::size_t i = 0; i < 2; ++i) {
+    if (a.raw[i].accel != b.raw[i].accel || a.raw[i].gyro != b.raw[i].gyro ||
+        a.raw[i].temperature != b.raw[i].temperature) {
+      return differ("a raw count");
+    }
+    const ImuSample& x = a.imu[i];
+    const ImuSample& y = b.imu[i];
+    if (!same_vec(x.accel_mps2, y.accel_mps2) || !same_vec(x.gyro_radps, y.gyro_radps) ||
+        !same_bits(x.temperature_c, y.temperature_c) || x.accel_saturated != y.accel_saturated ||
+        x.gyro_saturated != y.gyro_saturated) {
+      return differ("an SI value");
+    }
+  }
+  return ::testing::AssertionSuccess();
+}
+
 }  // namespace omega::testing
