@@ -21,6 +21,7 @@ target_sources(omega_service PRIVATE
   omegad/protocol.cpp
   omegad/realtime.cpp
   omegad/recorder.cpp
+  omegad/stream_recorder.cpp
   omegad/sampler.cpp
   omegad/sensor_rig.cpp
   omegad/server.cpp

@@ -135,6 +135,7 @@ void read_record(const toml::table* t, RecordConfig& c, Errors& e) {
   TableReader r(t, "record", e);
   r.string("file", c.file);
   r.named("reference", c.reference, kRecordReferenceNames);
+  r.boolean("streams", c.streams);
 }
 
 void read_realtime(const toml::table* t, RealtimeConfig& c, Errors& e) {

@@ -154,6 +154,9 @@ struct RecordConfig {
   /// overwritten: "-2", "-3", ... is added before the extension instead.
   std::string file;
   RecordReference reference = RecordReference::kAuto;
+  /// FIFO mode: a stream recording beside the file (the chips' own samples,
+  /// tags and times), from which replay makes the pairs again.
+  bool streams = true;
 };
 
 struct RealtimeConfig {

@@ -151,6 +151,10 @@ int Daemon::run() {
     log_->info("recording: {} pairs in {} ({}), {} lost", r.rows,
                r.files == 1 ? r.file : fmt::format("{} files, the last {}", r.files, r.file),
                r.error.empty() ? "complete" : "stopped early: " + r.error, r.lost);
+    if (r.streams) {
+      log_->info("stream recording: {} events in {} ({})", r.streams->events, r.streams->file,
+                 r.streams->error.empty() ? "complete" : "ended early: " + r.streams->error);
+    }
   }
   rig_->put_to_sleep();
   const std::uint64_t pairs = sampler_->progress();
@@ -187,8 +191,10 @@ int Daemon::start_up() {
 
   if (!config_.record.file.empty()) {
     try {
-      recorder_ = std::make_unique<Recorder>(config_, *publisher_, options_.release, calibration_,
-                                             calibration_.applied ? &calibration : nullptr, log_);
+      recorder_ = std::make_unique<Recorder>(
+          config_, *publisher_, options_.release, calibration_,
+          calibration_.applied ? &calibration : nullptr, log_,
+          plan_.fifo && config_.record.streams ? &plan_.fifo_acquisition.alignment : nullptr);
     } catch (const recording::RecordingError& error) {
       log_->critical(
           "[record] file: {} (the service's writable places are /var/lib/omegad and "
@@ -196,6 +202,9 @@ int Daemon::start_up() {
           error.what());
       return kExitFailure;
     }
+    // Before the sampling thread starts: the stream recording needs its first strobe.
+    if (FifoAcquisition* fifo = rig_->fifo())
+      fifo->set_stream_observer(recorder_->stream_observer());
     recorder_->start();
   }
 

@@ -11,6 +11,7 @@
 #include "omegad/protocol.hpp"
 #include "omegad/sensor_rig.hpp"
 #include "recording/recorded_pair.hpp"
+#include "recording/streams.hpp"
 
 namespace omega::service {
 namespace {
@@ -114,9 +115,14 @@ std::string expand_record_path(const std::string& pattern, std::int64_t utc_seco
   }
 }
 
+std::string streams_path(const std::string& pair_path) {
+  const std::filesystem::path p(pair_path);
+  return ((p.parent_path() / p.stem()).string() + ".streams") + p.extension().string();
+}
+
 Recorder::Recorder(const Config& config, const Publisher& publisher, std::string release,
                    const CalibrationIdentity& identity, const CalibrationSet* set,
-                   std::shared_ptr<spdlog::logger> log)
+                   std::shared_ptr<spdlog::logger> log, const AlignmentConfig* fifo_alignment)
     : config_(config),
       publisher_(publisher),
       release_(std::move(release)),
@@ -125,6 +131,16 @@ Recorder::Recorder(const Config& config, const Publisher& publisher, std::string
   headers_.emplace(0, recording_header(config_, identity, set, "", reference_));
   cursor_ = publisher_.published();
   open_file(0);
+  if (fifo_alignment != nullptr) {
+    recording::RecordingHeader header = header_;
+    header.source += "; the FIFO streams its pairs are made from";
+    const std::string path = streams_path(status_.file);
+    streams_ = std::make_unique<StreamRecorder>(
+        path, recording::format_streams_header(header, *fifo_alignment));
+    status_.streams =
+        RecorderStatus::Streams{.active = true, .file = path, .events = 0, .error = {}};
+    log_->info("recording both chips' FIFO streams to {}", path);
+  }
 }
 
 Recorder::~Recorder() {
@@ -143,6 +159,14 @@ void Recorder::stop() {
     }
     wake_.notify_all();
     thread_.join();
+  }
+  if (streams_) {
+    try {
+      streams_->close();
+    } catch (const recording::RecordingError& error) {
+      log_->error("stream recording: {}", error.what());
+    }
+    drain_streams();  // its final status
   }
   if (writer_) {
     try {
@@ -176,6 +200,7 @@ void Recorder::run() {
     lock.unlock();
     const std::uint64_t before = cursor_;
     drain();
+    drain_streams();
     const auto now = std::chrono::steady_clock::now();
     if (cursor_ != before) {
       last_flush = now;  // the writer syncs by tick time while pairs come
@@ -191,6 +216,20 @@ void Recorder::run() {
   }
   lock.unlock();
   drain();  // what the sampling thread published before it stopped
+  drain_streams();
+}
+
+void Recorder::drain_streams() {
+  if (!streams_ || !status_.streams) return;
+  const bool was_active = status_.streams->active;
+  const bool active = was_active && streams_->drain();
+  if (was_active && !active && !streams_->error().empty()) {
+    log_->error("stream recording {} ended: {}", streams_->path(), streams_->error());
+  }
+  const std::lock_guard lock(mutex_);
+  status_.streams->active = active;
+  status_.streams->events = streams_->events();
+  status_.streams->error = streams_->error();
 }
 
 void Recorder::drain() {

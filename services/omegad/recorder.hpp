@@ -8,6 +8,11 @@
 // them and says so. A calibration reload starts a new file, because a
 // recording's header holds one calibration. A disk that refuses data ends
 // the recording with an error in the log and in STATUS; the daemon runs on.
+//
+// In FIFO mode a stream recording (stream_recorder.hpp) goes beside the
+// first file, named after it (run.csv: run.streams.csv): the two chips' own
+// samples, tags and times, from which replay aligns the pairs again. It
+// spans the whole run; a calibration reload does not split it.
 #pragma once
 
 #include <spdlog/logger.h>
@@ -23,6 +28,7 @@
 #include "omegad/calibration_file.hpp"
 #include "omegad/config.hpp"
 #include "omegad/publisher.hpp"
+#include "omegad/stream_recorder.hpp"
 #include "recording/writer.hpp"
 
 namespace omega::service {
@@ -55,15 +61,27 @@ struct RecorderStatus {
   std::uint64_t rows = 0;   ///< pairs written, over all files
   std::uint64_t lost = 0;   ///< pairs overwritten in the ring before the recorder read them
   std::string error;        ///< why recording stopped early; empty while all is well
+  struct Streams {
+    bool active = false;
+    std::string file;
+    std::uint64_t events = 0;  ///< strobes, drains and reads written
+    std::string error;         ///< why it ended early; empty while all is well
+  };
+  std::optional<Streams> streams;  ///< FIFO mode only
 };
+
+/// The stream recording's file beside the pair recording `pair_path`:
+/// ".streams" before its extension.
+[[nodiscard]] std::string streams_path(const std::string& pair_path);
 
 class Recorder {
  public:
   /// Creates the first file (throws recording::RecordingError when it cannot:
   /// start-up reports it) with `identity`/`set` as generation 0's calibration.
+  /// `fifo_alignment` (FIFO mode; null otherwise) starts a stream recording too.
   Recorder(const Config& config, const Publisher& publisher, std::string release,
            const CalibrationIdentity& identity, const CalibrationSet* set,
-           std::shared_ptr<spdlog::logger> log);
+           std::shared_ptr<spdlog::logger> log, const AlignmentConfig* fifo_alignment = nullptr);
   ~Recorder();
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
@@ -79,12 +97,15 @@ class Recorder {
                           const CalibrationSet& set);
 
   [[nodiscard]] RecorderStatus status() const;
+  /// What the FIFO acquisition gives its inputs to (null: no stream recording).
+  [[nodiscard]] FifoStreamObserver* stream_observer() noexcept { return streams_.get(); }
 
  private:
   void run();
   void drain();
   void write(const PublishedSample& sample);
   void open_file(std::uint32_t generation);
+  void drain_streams();
   void fail(const std::string& message);
 
   const Config& config_;
@@ -101,6 +122,7 @@ class Recorder {
 
   // Recorder thread only (and the constructor, before it starts).
   std::optional<recording::RecordingWriter> writer_;
+  std::unique_ptr<StreamRecorder> streams_;
   std::uint32_t generation_ = 0;
   recording::RecordingHeader header_;  ///< the current file's
   std::uint64_t cursor_ = 0;

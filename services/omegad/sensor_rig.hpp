@@ -97,6 +97,7 @@ class SensorRig {
   [[nodiscard]] PairSource& acquisition() noexcept { return *acquisition_; }
   /// FIFO mode's acquisition (its clocks and drains, for STATUS); null in strobe mode.
   [[nodiscard]] const FifoAcquisition* fifo() const noexcept { return fifo_; }
+  [[nodiscard]] FifoAcquisition* fifo() noexcept { return fifo_; }
   [[nodiscard]] Trigger& trigger() noexcept { return *trigger_; }
   [[nodiscard]] const Mpu9150& sensor(std::size_t i) const noexcept { return *sensors_[i]; }
   [[nodiscard]] bool simulated() const noexcept { return simulated_; }
@@ -133,7 +134,7 @@ class SensorRig {
   std::unique_ptr<Trigger> trigger_;
   const FaultInjectingTrigger* fault_schedule_ = nullptr;  ///< inside trigger_, or null
   std::unique_ptr<PairSource> acquisition_;
-  const FifoAcquisition* fifo_ = nullptr;  ///< acquisition_ in FIFO mode
+  FifoAcquisition* fifo_ = nullptr;  ///< acquisition_ in FIFO mode
 };
 
 }  // namespace omega::service

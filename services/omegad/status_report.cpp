@@ -141,6 +141,14 @@ protocol::Status::Record record(const RecorderStatus& r) {
   out.rows = r.rows;
   out.lost = r.lost;
   if (!r.error.empty()) out.error = r.error;
+  if (r.streams) {
+    protocol::Status::Record::Streams streams;
+    streams.active = r.streams->active;
+    streams.file = r.streams->file;
+    streams.events = r.streams->events;
+    if (!r.streams->error.empty()) streams.error = r.streams->error;
+    out.streams = std::move(streams);
+  }
   return out;
 }
 

@@ -207,6 +207,14 @@ struct Status {
     std::uint64_t rows = 0;
     std::uint64_t lost = 0;
     std::optional<std::string> error;
+    /// The FIFO mode's stream recording beside the pairs.
+    struct Streams {
+      bool active = false;
+      std::string file;
+      std::uint64_t events = 0;
+      std::optional<std::string> error;
+    };
+    std::optional<Streams> streams;
   };
   std::optional<Record> record;  ///< only with [record] file
 

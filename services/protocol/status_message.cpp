@@ -204,6 +204,14 @@ Status decode_status(const Fields& f) {
     r->read("rows", x.rows);
     r->read("lost", x.lost);
     r->read("error", x.error);
+    if (const auto t = r->object("streams")) {
+      Status::Record::Streams streams;
+      t->read("active", streams.active);
+      t->read("file", streams.file);
+      t->read("events", streams.events);
+      t->read("error", streams.error);
+      x.streams = std::move(streams);
+    }
     s.record = std::move(x);
   }
   if (const auto r = f.object("realtime")) {
@@ -374,6 +382,12 @@ ordered_json to_json(const Status& s) {
                      {"rows", r.rows},
                      {"lost", r.lost}};
     if (r.error) out["record"]["error"] = *r.error;
+    if (r.streams) {
+      ordered_json streams = {
+          {"active", r.streams->active}, {"file", r.streams->file}, {"events", r.streams->events}};
+      if (r.streams->error) streams["error"] = *r.streams->error;
+      out["record"]["streams"] = std::move(streams);
+    }
   }
   out["realtime"] = {{"sched_fifo", s.realtime.sched_fifo},
                      {"pinned", s.realtime.pinned},

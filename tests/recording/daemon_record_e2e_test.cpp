@@ -4,10 +4,13 @@
 // to skip (the replay starts on the same pair as the live pipeline). A
 // calibration reload starts a second file whose header holds the new
 // calibration; a path the daemon cannot create stops start-up with the reason.
+// In FIFO mode the stream recording beside the pairs makes them again,
+// through the same alignment, bit for bit.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <chrono>
@@ -24,6 +27,8 @@
 #include "published_match.hpp"
 #include "recording/reader.hpp"
 #include "recording/replay.hpp"
+#include "recording/streams.hpp"
+#include "recording_test_support.hpp"
 
 namespace omega::recording {
 namespace {
@@ -116,6 +121,81 @@ TEST(DaemonRecord, EveryPairFromTheFirstReplaysToThePublishedValuesBitForBit) {
   EXPECT_GE(compared, 400u) << "3 s of watched pairs at 200 Hz";
   EXPECT_GE(with_omega, 400u);
   EXPECT_THAT(daemon.log(), HasSubstr("recording: " + std::to_string(pairs) + " pairs in " + file));
+}
+
+TEST(DaemonRecord, InFifoModeTheStreamsMakeThePairsAgainBitForBit) {
+  // config/sim-1khz.toml: 1 000 pairs/s through both FIFOs, sensor 2's
+  // clock 1 % fast. The pair recording holds what the pipeline was given;
+  // the stream recording holds only the chips' frames, the strobes and the
+  // reads, and replay aligns them again.
+  test::TempDir dir;
+  test::DaemonProcess daemon(
+      dir, test::SimConfig("sim-1khz.toml").set("record", "file", dir.file("run.csv")).text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  test::LineClient control(daemon.socket());
+  const json record = control.request(R"({"cmd":"status"})", "STATUS")["record"];
+  ASSERT_TRUE(record.is_object());
+  ASSERT_TRUE(record["streams"].is_object()) << "FIFO mode records the streams: " << record;
+  EXPECT_EQ(record["streams"]["file"], dir.file("run.streams.csv"));
+  EXPECT_EQ(record["streams"]["active"], true);
+  EXPECT_GT(record["streams"]["events"].get<std::uint64_t>(), 0u);
+  const test::ExitStatus stopped = daemon.terminate();
+  ASSERT_EQ(stopped.code, 0) << daemon.log();
+  const std::uint64_t pairs = pairs_at_stop(daemon.log());
+  ASSERT_GT(pairs, 2'000u) << daemon.log();
+
+  RecordingReader recorded(dir.file("run.csv"));
+  const std::unique_ptr<PairReader> opened = open_recording(dir.file("run.streams.csv"));
+  auto* streams = dynamic_cast<StreamsReader*>(opened.get());
+  ASSERT_NE(streams, nullptr) << "open_recording must know a stream recording";
+  EXPECT_EQ(streams->alignment().nominal_period_ns, 1e6);
+  EXPECT_TRUE(streams->header().simulated);
+  EXPECT_EQ(streams->header().sample_rate_hz, recorded.header().sample_rate_hz);
+
+  RecordedPair live;
+  RecordedPair made;
+  std::uint64_t compared = 0;
+  std::uint64_t established = 0;
+  while (recorded.next(live)) {
+    ASSERT_TRUE(streams->next(made)) << "the streams end before pair " << live.pair.seq;
+    ASSERT_TRUE(testing::same_pair(made.pair, live.pair));
+    if ((live.pair.flags & kPairHardwareSync) != 0) ++established;
+    ++compared;
+  }
+  EXPECT_EQ(compared, pairs) << "every pair the daemon estimated is made again";
+  EXPECT_GT(established, compared / 2) << "most pairs have their timing established";
+  // The daemon may stop between a read and the last pairs it made ready:
+  // those few are in the streams but were never estimated.
+  std::uint64_t after = 0;
+  while (streams->next(made)) {
+    EXPECT_EQ(made.pair.seq, compared + after);
+    ++after;
+  }
+  EXPECT_LE(after, 10u) << "at most one 5 ms read's pairs beyond the daemon's last";
+  EXPECT_FALSE(streams->truncated());
+
+  // And the estimates: replay of the streams is replay of the pairs.
+  RecordingReader pairs_again(dir.file("run.csv"));
+  StreamsReader streams_again(dir.file("run.streams.csv"));
+  std::vector<PublishedValues> from_pairs;
+  replay(pairs_again, {}, [&](const ReplayStep& step) { from_pairs.push_back(step.values); });
+  std::size_t k = 0;
+  replay(streams_again, {}, [&](const ReplayStep& step) {
+    if (k >= from_pairs.size()) return;  // the pairs the daemon never took (above)
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(step.values.omega),
+              std::bit_cast<std::uint64_t>(from_pairs[k].omega))
+        << "seq " << step.values.seq;
+    EXPECT_EQ(step.values.flags, from_pairs[k].flags) << "seq " << step.values.seq;
+    ++k;
+  });
+  EXPECT_EQ(k, from_pairs.size());
+  EXPECT_GT(std::count_if(from_pairs.begin(), from_pairs.end(),
+                          [](const PublishedValues& v) { return std::isfinite(v.omega); }),
+            1'000)
+      << "the replays compared estimates, not only empty values";
+  EXPECT_THAT(daemon.log(),
+              HasSubstr("recording both chips' FIFO streams to " + dir.file("run.streams.csv")));
 }
 
 TEST(DaemonRecord, ACalibrationReloadStartsANewFileWithTheNewCalibration) {

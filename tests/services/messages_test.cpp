@@ -172,7 +172,14 @@ TEST(Messages, StatusReadsBackAsTheDaemonWroteIt) {
   std::snprintf(sensors.sensors[1].last_error.data(), sensors.sensors[1].last_error.size(), "%s",
                 "NACK at 0x69");
   const Reload last_reload{false, "refused", "2024-05-02T09:00:00.000Z"};
-  const service::RecorderStatus record{true, "/var/lib/omegad/run.csv", 1, 99, 0, ""};
+  const service::RecorderStatus record{
+      true,
+      "/var/lib/omegad/run.csv",
+      1,
+      99,
+      0,
+      "",
+      service::RecorderStatus::Streams{true, "/var/lib/omegad/run.streams.csv", 1234, ""}};
   service::RealtimeOutcome realtime;
   realtime.problems = "SCHED_FIFO: not permitted";
   std::vector<service::FaultProgress> faults(1);
@@ -217,6 +224,10 @@ TEST(Messages, StatusReadsBackAsTheDaemonWroteIt) {
   EXPECT_EQ(read.calibration.last_reload->message, "refused");
   EXPECT_FALSE(read.calibration.identity.has_value());
   EXPECT_EQ(read.record->rows, 99u);
+  ASSERT_TRUE(read.record->streams.has_value());
+  EXPECT_EQ(read.record->streams->file, "/var/lib/omegad/run.streams.csv");
+  EXPECT_EQ(read.record->streams->events, 1234u);
+  EXPECT_FALSE(read.record->streams->error.has_value());
   EXPECT_EQ(read.realtime.problems, "SCHED_FIFO: not permitted");
   ASSERT_TRUE(read.simulation.has_value());
   EXPECT_EQ(read.simulation->faults->at(0).phase, "active");

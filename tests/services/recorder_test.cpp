@@ -1,6 +1,8 @@
 // The daemon recorder's file naming: strftime conversions expanded in UTC,
 // and an existing recording never overwritten (a restart under systemd with
-// a fixed name must not destroy the last run).
+// a fixed name must not destroy the last run). The FIFO mode's stream
+// recorder: a ring the sampling thread never waits on, which ends the file
+// whole, and says why, when the writer falls a whole ring behind.
 #include "omegad/recorder.hpp"
 
 #include <gtest/gtest.h>
@@ -9,6 +11,9 @@
 #include <fstream>
 
 #include <unistd.h>
+
+#include "omegad/stream_recorder.hpp"
+#include "recording/streams.hpp"
 
 namespace omega::service {
 namespace {
@@ -45,6 +50,65 @@ TEST_F(RecordPath, AnExistingFileGetsTheNextFreeNumberBeforeTheExtension) {
   EXPECT_EQ(expand_record_path(at("run.csv"), kMay1st), at("run-4.csv"));
   touch("noext");
   EXPECT_EQ(expand_record_path(at("noext"), kMay1st), at("noext-2"));
+}
+
+TEST_F(RecordPath, TheStreamsFileIsNamedAfterThePairs) {
+  EXPECT_EQ(streams_path(at("run-2.csv")), at("run-2.streams.csv"));
+  EXPECT_EQ(streams_path("run"), "run.streams");
+}
+
+std::string streams_header() {
+  AlignmentConfig a;
+  a.nominal_period_ns = 1e6;
+  return recording::format_streams_header(recording::RecordingHeader{}, a);
+}
+
+TEST_F(RecordPath, StreamsAreWrittenInTheOrderTheReaderGaveThem) {
+  StreamRecorder recorder(at("run.streams.csv"), streams_header());
+  std::array<FifoFrame, 3> frames{};
+  frames[1].fsync_tag = 1;
+  frames[2].si.accel_mps2 = Vec3(0.1, -0.0, 9.8);
+  recorder.strobe(100, 200);
+  recorder.batch(
+      {.chip = 1, .restarted = true, .counted_ns = 300, .frames_left = 2, .frames = frames});
+  recorder.read_done({400, 500});
+  EXPECT_TRUE(recorder.drain());
+  EXPECT_EQ(recorder.events(), 3u);
+  recorder.close();
+  std::ifstream in(at("run.streams.csv"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string rows = text.substr(text.find("\nS,") + 1);
+  EXPECT_EQ(rows,
+            "S,100,200\nB,1,1,300,2,3\n"
+            "F,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n"
+            "F,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1,0\n"
+            "F,0,0,0,0,0,0,0,0.1,-0,9.8,0,0,0,0,0,0,0\n"
+            "R,400,500\n");
+}
+
+TEST_F(RecordPath, AWriterAWholeRingBehindEndsTheStreamsWholeAndSaysWhy) {
+  StreamRecorder recorder(at("run.streams.csv"), streams_header());
+  for (std::size_t i = 0; i < StreamRecorder::kCapacity; ++i) {
+    recorder.strobe(static_cast<MonoNs>(2 * i), static_cast<MonoNs>(2 * i + 1));
+  }
+  // One more than the ring holds: lost, and everything after it too, or a
+  // replay would align the streams across the hole.
+  recorder.strobe(-1, -1);
+  std::array<FifoFrame, 1> frame{};
+  recorder.batch(
+      {.chip = 0, .restarted = false, .counted_ns = 1, .frames_left = 0, .frames = frame});
+  EXPECT_FALSE(recorder.drain());
+  EXPECT_NE(recorder.error().find("fell 32768 events behind"), std::string::npos)
+      << recorder.error();
+  EXPECT_EQ(recorder.events(), StreamRecorder::kCapacity);
+  recorder.strobe(7, 8);  // the sampling thread goes on; nothing more is kept
+  EXPECT_FALSE(recorder.drain());
+
+  recording::StreamsReader reader(at("run.streams.csv"));
+  recording::RecordedPair row;
+  EXPECT_FALSE(reader.next(row));
+  EXPECT_FALSE(reader.truncated()) << "the file ends on a whole line";
+  EXPECT_EQ(reader.events(), StreamRecorder::kCapacity);
 }
 
 }  // namespace
