@@ -57,6 +57,10 @@ struct AlignedPair {
   /// Both clocks fitted: t_ns is the sample's instant within the clocks'
   /// bounds, and chip 1's values are interpolated to it.
   bool timing_established = false;
+  /// No FSYNC tag of chip 0 or chip 1 matched a strobe for more than
+  /// AlignmentConfig::max_untagged_ns (a loose or missing FSYNC wire): the
+  /// clocks, when fitted, are extrapolated, and timing_established is false.
+  bool tags_lost = false;
   /// Chip 1 had no sample near t_ns (its stream restarted, or it stopped
   /// delivering): chip 1's values are zero and must not be used.
   bool partner_missing = false;
@@ -77,6 +81,11 @@ struct AlignmentConfig {
   std::size_t max_waiting = 256;
   /// Frames buffered per chip (whole drains plus what waits for the partner).
   std::size_t capacity = 2048;
+  /// A chip none of whose samples over this long carried a matched tag has
+  /// lost its FSYNC wire, or never had one: its pairs' timing is no longer
+  /// proven. Long enough for strobes at a few hertz, short enough that a
+  /// fitted clock extrapolated over it is still within microseconds.
+  double max_untagged_ns = 1e9;
 };
 
 /// The alignment's state, for STATUS.
@@ -88,6 +97,9 @@ struct AlignmentStatus {
   std::array<std::uint64_t, 2> unmatched_tags{};
   std::array<std::uint64_t, 2> contradictions{};
   std::array<std::uint64_t, 2> restarts{};  ///< streams begun (the first included)
+  /// No matched tag over AlignmentConfig::max_untagged_ns of samples now.
+  std::array<bool, 2> tags_lost{};
+  std::array<std::uint64_t, 2> tag_losses{};  ///< times tags_lost became true
   /// period_ns[1] / period_ns[0]: how far the two clocks run apart.
   double clock_ratio = 1.0;
   /// The pairs' residual skew, estimated from the fits' bounds: their root
@@ -152,13 +164,17 @@ class FifoAligner {
     std::int64_t next_index = 0;
     bool previous_tag = true;  ///< a stream's first frame cannot start a tag
     bool started = false;
-    bool fresh = false;  ///< the next frame of chip 0 starts a stream
+    bool fresh = false;                ///< the next frame of chip 0 starts a stream
+    std::int64_t last_tag_index = -1;  ///< the newest matched tag's sample; -1: none yet
+    bool tags_lost = false;
+    std::uint64_t tag_losses = 0;
     std::uint64_t restarts = 0;
     std::uint64_t dropped = 0;
   };
 
   [[nodiscard]] double time_of(const Stream& stream, const Stored& s) const noexcept;
   [[nodiscard]] bool timing_established() const noexcept;
+  [[nodiscard]] bool untagged(const Stream& stream) const noexcept;
   void fill_partner(double t_ns, AlignedPair& out) noexcept;
 
   AlignmentConfig config_;

@@ -63,8 +63,13 @@ std::string format_status(const protocol::Status& s) {
     line("clocks",
          fmt::format("{}; sensor 2's period / sensor 1's {:.6f}, skew about {:.1f} us RMS; "
                      "{} strobes, {} pairs unsettled, {} without sensor 2",
-                     q.timing_established ? "fitted" : "not fitted yet", q.clock_ratio,
-                     q.skew_estimate_us, q.strobes, q.pairs_unsettled, q.pairs_without_partner));
+                     q.timing_established ? "fitted"
+                     : std::any_of(q.chips.begin(), q.chips.end(),
+                                   [](const protocol::Status::FifoChip& c) { return c.tags_lost; })
+                         ? "extrapolated, FSYNC tags lost"
+                         : "not fitted yet",
+                     q.clock_ratio, q.skew_estimate_us, q.strobes, q.pairs_unsettled,
+                     q.pairs_without_partner));
     std::string fifos;
     for (std::size_t i = 0; i < q.chips.size(); ++i) {
       const protocol::Status::FifoChip& c = q.chips[i];
@@ -73,6 +78,13 @@ std::string format_status(const protocol::Status& s) {
                       i == 0 ? "" : "; ", i + 1, c.frames, c.overflows, c.misaligned, c.restarts);
     }
     line("fifo", fmt::format("{} reads ({} late); {}", q.wakeups, q.late_wakeups, fifos));
+    for (std::size_t i = 0; i < q.chips.size(); ++i) {
+      if (q.chips[i].tags_lost) {
+        line("fsync", fmt::format("sensor {}: no FSYNC tag for over a second while strobed; "
+                                  "check its FSYNC wire (pairs are flagged timing_unsettled)",
+                                  i + 1));
+      }
+    }
   } else {
     const protocol::Durations& j = s.tick_interval_error_ns;
     line("ticks", fmt::format("spaced off the period by: median {}, p99 {}, max {}", us(j.median),

@@ -69,6 +69,8 @@ class Daemon {
   [[nodiscard]] nlohmann::ordered_json last_reload_json() const;
   void on_signal();
   void housekeeping(MonoNs now);
+  /// FIFO mode: says when a chip's FSYNC tags stop, and when they come back.
+  void watch_fsync_tags();
   void watchdog(MonoNs now);
   void report(MonoNs now);
   [[nodiscard]] std::string status_line() const;
@@ -104,6 +106,7 @@ class Daemon {
   std::uint64_t watchdog_progress_ = 0;
   std::uint64_t seen_progress_ = 0;
   MonoNs progress_changed_ns_ = 0;
+  std::array<bool, 2> tags_lost_{};  ///< FIFO mode: as last logged
   MonoNs last_report_ns_ = 0;
   std::uint64_t last_report_messages_ = 0;
   double pair_rate_hz_ = 0.0;
@@ -351,8 +354,28 @@ void Daemon::on_signal() {
   }
 }
 
+void Daemon::watch_fsync_tags() {
+  SamplerSnapshot snap;
+  if (!sampler_->snapshot(snap) || !snap.fifo) return;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const bool lost = snap.alignment.tags_lost[i];
+    if (lost == tags_lost_[i]) continue;
+    tags_lost_[i] = lost;
+    if (lost) {
+      log_->warn(
+          "sensor {}: no FSYNC tag for over a second while the strobes go on: its FSYNC pin "
+          "no longer sees the strobe (check the wire from the trigger line to FSYNC, and that "
+          "the strobe runs); its clock is extrapolated and pairs are flagged timing_unsettled",
+          i + 1);
+    } else {
+      log_->info("sensor {}: FSYNC tags again; the pairs' timing is proven again", i + 1);
+    }
+  }
+}
+
 void Daemon::housekeeping(MonoNs now) {
   sampler_->collect_calibration();
+  watch_fsync_tags();
   post_wanted_calibration();
   if (!ready_ && sampler_->has_valid_pair()) {
     ready_ = true;

@@ -35,7 +35,8 @@ protocol::Status::Fifo fifo(const Config& config, const SamplerSnapshot& snap) {
   const AlignmentStatus& a = snap.alignment;
   const FifoReaderCounters& r = snap.reader;
   protocol::Status::Fifo out{.read_period_ms = config.sampling.read_period_ms,
-                             .timing_established = a.established[0] && a.established[1],
+                             .timing_established = a.established[0] && a.established[1] &&
+                                                   !a.tags_lost[0] && !a.tags_lost[1],
                              .clock_ratio = a.clock_ratio,
                              .skew_estimate_us = a.skew_estimate_ns / 1e3,
                              .wakeups = r.wakeups,
@@ -50,6 +51,8 @@ protocol::Status::Fifo fifo(const Config& config, const SamplerSnapshot& snap) {
                          .period_us = a.period_ns[i] / 1e3,
                          .clock_bound_us = a.bound_ns[i] / 1e3,
                          .tags = a.tags[i],
+                         .tags_lost = a.tags_lost[i],
+                         .tag_losses = a.tag_losses[i],
                          .frames = r.frames[i],
                          .overflows = r.overflows[i],
                          .misaligned = r.misaligned[i],

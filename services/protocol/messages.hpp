@@ -135,6 +135,9 @@ struct Status {
     double period_us = 0.0;       ///< the fitted sample period
     double clock_bound_us = 0.0;  ///< the fit's bound on a sample's time
     std::uint64_t tags = 0;       ///< FSYNC tags in the fit's window
+    /// No matched tag for over a second: the FSYNC wire is loose or missing.
+    bool tags_lost = false;
+    std::uint64_t tag_losses = 0;  ///< times the tags stopped
     std::uint64_t frames = 0;
     std::uint64_t overflows = 0;
     std::uint64_t misaligned = 0;

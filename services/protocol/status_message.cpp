@@ -164,6 +164,8 @@ Status decode_status(const Fields& f) {
       c.read("period_us", chip.period_us);
       c.read("clock_bound_us", chip.clock_bound_us);
       c.read("tags", chip.tags);
+      c.read("tags_lost", chip.tags_lost);
+      c.read("tag_losses", chip.tag_losses);
       c.read("frames", chip.frames);
       c.read("overflows", chip.overflows);
       c.read("misaligned", chip.misaligned);
@@ -333,6 +335,8 @@ ordered_json to_json(const Status& s) {
                        {"period_us", c.period_us},
                        {"clock_bound_us", c.clock_bound_us},
                        {"tags", c.tags},
+                       {"tags_lost", c.tags_lost},
+                       {"tag_losses", c.tag_losses},
                        {"frames", c.frames},
                        {"overflows", c.overflows},
                        {"misaligned", c.misaligned},

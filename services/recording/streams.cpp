@@ -18,6 +18,7 @@ constexpr std::string_view kWindowTags = "fifo_window_tags";
 constexpr std::string_view kMinTags = "fifo_min_tags";
 constexpr std::string_view kMaxWaiting = "fifo_max_waiting";
 constexpr std::string_view kCapacity = "fifo_capacity";
+constexpr std::string_view kMaxUntagged = "fifo_max_untagged_ns";
 
 /// A larger aligner buffer in a header is an edit, not a setting the
 /// daemon can have; it would only make the reader allocate without bound.
@@ -97,6 +98,7 @@ std::string format_streams_header(const RecordingHeader& header, const Alignment
   fmt::format_to(it, "# {} = {}\n", kMinTags, a.min_tags);
   fmt::format_to(it, "# {} = {}\n", kMaxWaiting, a.max_waiting);
   fmt::format_to(it, "# {} = {}\n", kCapacity, a.capacity);
+  fmt::format_to(it, "# {} = {}\n", kMaxUntagged, a.max_untagged_ns);
   out +=
       "# rows: S,low_ns,high_ns | B,chip,restarted,counted_ns,frames_left,n | "
       "F,ax,ay,az,temp,gx,gy,gz,ax_si,ay_si,az_si,gx_si,gy_si,gz_si,temp_c,sat,fsync,stale | "
@@ -174,15 +176,17 @@ AlignmentConfig read_streams_header(std::ifstream& in, const std::string& path,
   a.min_tags = take_alignment_key<std::size_t>(header, kMinTags, path);
   a.max_waiting = take_alignment_key<std::size_t>(header, kMaxWaiting, path);
   a.capacity = take_alignment_key<std::size_t>(header, kCapacity, path);
+  a.max_untagged_ns = take_alignment_key<double>(header, kMaxUntagged, path);
   if (!(a.nominal_period_ns >= 1e3 && a.nominal_period_ns <= 1e9) ||
       !(a.max_clock_error > 0.0 && a.max_clock_error <= 0.5) || a.capacity == 0 ||
       a.capacity > kMaxCapacity || a.min_tags < 2 || a.window_tags < a.min_tags ||
-      a.window_tags > kMaxCapacity || a.max_waiting > a.capacity) {
+      a.window_tags > kMaxCapacity || a.max_waiting > a.capacity ||
+      !(a.max_untagged_ns > 0.0 && a.max_untagged_ns <= 1e12)) {
     stream_fail(path,
                 "its fifo_* alignment settings cannot work (a period of 1 us to 1 s, a clock "
                 "error in (0, 0.5], min_tags >= 2, window_tags from min_tags to 65536, a "
-                "capacity of 1 to 65536 frames and max_waiting within it): the header was "
-                "edited");
+                "capacity of 1 to 65536 frames and max_waiting within it, a max_untagged_ns of up "
+                "to 1000 s): the header was edited");
   }
   return a;
 }

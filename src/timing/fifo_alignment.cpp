@@ -66,6 +66,7 @@ void FifoAligner::add_batch(const FifoBatch& batch) noexcept {
     s.clock.restart();
     s.next_index = 0;
     s.previous_tag = true;
+    s.last_tag_index = -1;
     s.started = true;
     s.fresh = batch.chip == 0;
     ++s.restarts;
@@ -81,7 +82,9 @@ void FifoAligner::add_batch(const FifoBatch& batch) noexcept {
     const bool tag = frame.fsync_tag != 0;
     // A strobe tags the first sample after its edge, and the next one too
     // when it is still high then: the edge belongs to the first of a run.
-    if (tag && !s.previous_tag) s.clock.add_tag(s.next_index, rough_ns);
+    if (tag && !s.previous_tag && s.clock.add_tag(s.next_index, rough_ns)) {
+      s.last_tag_index = s.next_index;
+    }
     s.previous_tag = tag;
     if (s.frames.full()) {
       s.frames.pop();
@@ -90,6 +93,16 @@ void FifoAligner::add_batch(const FifoBatch& batch) noexcept {
     s.frames.push(Stored{frame, s.next_index, rough_ns});
     ++s.next_index;
   }
+  const bool lost = untagged(s);
+  if (lost && !s.tags_lost) ++s.tag_losses;
+  s.tags_lost = lost;
+}
+
+bool FifoAligner::untagged(const Stream& stream) const noexcept {
+  // Counted in the stream's own samples since its newest tag (or its start):
+  // no clock, fitted or not, is needed to tell that strobes stopped landing.
+  const double samples = static_cast<double>(stream.next_index - 1 - stream.last_tag_index);
+  return samples * config_.nominal_period_ns > config_.max_untagged_ns;
 }
 
 double FifoAligner::time_of(const Stream& stream, const Stored& s) const noexcept {
@@ -140,6 +153,11 @@ bool FifoAligner::next_pair(AlignedPair& out) noexcept {
   first.fresh = false;
   out.timing_established = timing_established();
   fill_partner(t, out);
+  // Without tags the fitted clocks still place the samples better than
+  // anything else (fill_partner interpolated through them), but nothing
+  // proves them any more.
+  out.tags_lost = first.tags_lost || second.tags_lost;
+  if (out.tags_lost) out.timing_established = false;
 
   auto t_ns = static_cast<MonoNs>(std::llround(t));
   if (pairs_ > 0 && t_ns <= last_pair_ns_) {
@@ -206,6 +224,8 @@ AlignmentStatus FifoAligner::status() const noexcept {
     s.unmatched_tags[i] = stream.clock.unmatched_tags();
     s.contradictions[i] = stream.clock.contradictions();
     s.restarts[i] = stream.restarts;
+    s.tags_lost[i] = stream.tags_lost;
+    s.tag_losses[i] = stream.tag_losses;
     s.frames_dropped += stream.dropped;
   }
   s.clock_ratio = s.period_ns[0] > 0.0 ? s.period_ns[1] / s.period_ns[0] : 1.0;

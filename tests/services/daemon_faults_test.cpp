@@ -74,9 +74,9 @@ struct FaultRun {
 
 /// `extra`: more keys of the fault's table, one "key = value" line each.
 FaultRun run_fault(const std::string& kind, int sensor, double at_s, double for_s, double settle_s,
-                   const std::string& extra = "") {
+                   const std::string& extra = "", const std::string& config = "sim.toml") {
   TempDir dir;
-  const std::string text = SimConfig().text() + "\n[[simulation.faults]]\nkind = \"" + kind +
+  const std::string text = SimConfig(config).text() + "\n[[simulation.faults]]\nkind = \"" + kind +
                            "\"\nsensor = " + std::to_string(sensor) +
                            "\nat_s = " + std::to_string(at_s) +
                            "\nfor_s = " + std::to_string(for_s) + "\n" + extra;
@@ -267,6 +267,48 @@ TEST(Faults, SaturatedAccelerometer) {
   const double recovery = run.recovery_s("saturated");
   report_figure("saturation, unflagged again after it ends", recovery);
   EXPECT_LT(recovery, 0.3);
+}
+
+TEST(Faults, BrokenFsyncWireInFifoMode) {
+  // config/sim-1khz.toml: the pairs come from both FIFOs, aligned by the
+  // clocks the FSYNC tags fit. Sensor 2's wire broken for 3 s: after a
+  // second without tags its clock is only extrapolated, and the pairs say so.
+  const FaultRun run = run_fault("fsync", 2, 2.0, 3.0, 1.5, "", "sim-1khz.toml");
+  expect_served_throughout(run);
+  const std::int64_t on = run.fault["applied_mono_ns"].get<std::int64_t>();
+  const std::int64_t off = run.fault["cleared_mono_ns"].get<std::int64_t>();
+  std::size_t before = 0;
+  std::size_t unsettled_before = 0;
+  std::size_t lost = 0;
+  std::size_t after = 0;
+  std::size_t unsettled_after = 0;
+  for (const json& m : run.messages) {
+    const std::int64_t t = t_of(m);
+    if (t > on - 1'000'000'000 && t < on) {
+      ++before;
+      if (has_flag(m, "timing_unsettled")) ++unsettled_before;
+    }
+    if (t > on + 1'200'000'000 && t < off) {
+      ++lost;
+      EXPECT_TRUE(has_flag(m, "timing_unsettled")) << "no tag proves the timing";
+      EXPECT_FALSE(has_flag(m, "synced"));
+    }
+    if (t > off + 500'000'000) {
+      ++after;
+      if (has_flag(m, "timing_unsettled")) ++unsettled_after;
+    }
+  }
+  EXPECT_GT(before, 500u);
+  EXPECT_EQ(unsettled_before, 0u);
+  EXPECT_GT(lost, 1'000u);
+  EXPECT_GT(after, 500u);
+  EXPECT_EQ(unsettled_after, 0u) << "the tags are back and prove the timing again";
+  const json& chip = run.status["fifo"]["chips"][1];
+  EXPECT_EQ(chip["tag_losses"], 1);
+  EXPECT_EQ(chip["tags_lost"], false);
+  EXPECT_EQ(run.status["fifo"]["chips"][0]["tag_losses"], 0);
+  EXPECT_THAT(run.log, ::testing::HasSubstr("sensor 2: no FSYNC tag for over a second"));
+  EXPECT_THAT(run.log, ::testing::HasSubstr("sensor 2: FSYNC tags again"));
 }
 
 TEST(Faults, BrokenFsyncWire) {

@@ -31,7 +31,8 @@ struct StreamChip {
   std::int64_t next = 0;     ///< next sample not yet drained
   std::uint64_t drained_upto_ns = 0;
   bool stopped = false;
-  bool fresh = true;  ///< the FIFO was (re)started: the next frames begin a stream
+  bool fsync_wired = true;  ///< false: the FSYNC wire is loose, no strobe is latched
+  bool fresh = true;        ///< the FIFO was (re)started: the next frames begin a stream
 
   [[nodiscard]] double at(std::int64_t n) const {
     // A period that changes linearly in time: t(n) = phase + P n (1 + d P n / 2).
@@ -52,7 +53,7 @@ struct StreamChip {
       for (double edge : edges) {
         const bool rose_since = edge > previous && edge <= t;
         const bool still_high = edge <= t && t < edge + static_cast<double>(kStrobeWidthNs);
-        if (rose_since || still_high) f.fsync_tag = 1;
+        if ((rose_since || still_high) && fsync_wired) f.fsync_tag = 1;
       }
       frames.push_back(f);
       ++next;
@@ -251,6 +252,65 @@ TEST(FifoAlignment, AChipThatStopsDeliveringDoesNotStallThePairs) {
   }
   EXPECT_GT(missing, 1'500u);
   EXPECT_EQ(r.status.pairs_without_partner, missing);
+}
+
+TEST(FifoAlignment, TagsThatStopAreSaidAndTheirPairsNoLongerProven) {
+  // Chip 1's FSYNC wire comes loose from 3 s to 6 s.
+  const AlignmentRun r = align(
+      {StreamChip{0.0, kAlignPeriodNs}, StreamChip{250'000.0, kAlignPeriodNs * 1.01}}, 9.0,
+      [](MonoNs now, std::array<StreamChip, 2>& chips) {
+        chips[1].fsync_wired = now < kStartNs + 3'000'000'000 || now >= kStartNs + 6'000'000'000;
+      });
+  std::size_t proven_while_loose = 0;
+  std::size_t lost_while_loose = 0;
+  double worst_skew_ns = 0.0;
+  for (const AlignedPair& p : r.pairs) {
+    const MonoNs t = p.t_ns - kStartNs;
+    if (t > 2'000'000'000 && t < 3'900'000'000) {
+      // Within max_untagged_ns (1 s) of the last tag the pairs stay proven.
+      EXPECT_FALSE(p.tags_lost) << "t " << t;
+    }
+    if (t > 4'100'000'000 && t < 5'900'000'000) {
+      if (p.timing_established) ++proven_while_loose;
+      if (p.tags_lost) ++lost_while_loose;
+      // The fitted clocks are extrapolated meanwhile: still aligned.
+      worst_skew_ns = std::max(worst_skew_ns, std::abs(skew_ns(p)));
+    }
+  }
+  EXPECT_EQ(proven_while_loose, 0u) << "nothing proves the timing without tags";
+  EXPECT_GT(lost_while_loose, 1'700u);
+  // Extrapolated over the gap the fitted clocks drift apart by tens of
+  // microseconds (74 seen over 3 s): far closer than a nearest sample's
+  // half period, and flagged.
+  EXPECT_LT(worst_skew_ns, 250e3) << "the clocks carry on through the gap";
+  EXPECT_EQ(r.status.tag_losses[1], 1u);
+  EXPECT_EQ(r.status.tag_losses[0], 0u);
+  EXPECT_FALSE(r.status.tags_lost[1]) << "the wire is back at 6 s";
+  const SettledSkew after = settled_skew(r.pairs, kStartNs + 7'000'000'000);
+  ASSERT_GT(after.pairs, 1'500u);
+  // The refits while the window still spans the gap move a sample by tens of
+  // microseconds; a partner that moves past its pair's instant is taken as
+  // the nearest sample and the pair flagged, not interpolated: one in 2 000
+  // has been seen.
+  EXPECT_LE(after.unestablished, 5u);
+  EXPECT_LT(after.rms_ns, 20e3);
+}
+
+TEST(FifoAlignment, NoFsyncWireAtAllIsSaidWithinASecond) {
+  std::array<StreamChip, 2> chips = {StreamChip{0.0, kAlignPeriodNs},
+                                     StreamChip{250'000.0, kAlignPeriodNs}};
+  chips[0].fsync_wired = false;
+  chips[1].fsync_wired = false;
+  const AlignmentRun r = align(chips, 3.0);
+  ASSERT_GT(r.pairs.size(), 2'900u);
+  EXPECT_TRUE(r.status.tags_lost[0] && r.status.tags_lost[1]);
+  EXPECT_FALSE(r.status.established[0] || r.status.established[1]);
+  for (const AlignedPair& p : r.pairs) {
+    EXPECT_FALSE(p.timing_established);
+    if (p.t_ns > kStartNs + 1'100'000'000) {
+      EXPECT_TRUE(p.tags_lost);
+    }
+  }
 }
 
 }  // namespace
