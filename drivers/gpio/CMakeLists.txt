@@ -7,6 +7,7 @@ target_sources(omega_gpio PRIVATE
   gpio_out_trigger.cpp
   gpio_in_trigger.cpp
   trigger_factory.cpp
+  sysfs_pwm.cpp
   fake_gpio.cpp
   fake_trigger.cpp)
 

@@ -26,12 +26,14 @@ enum class TriggerMode : std::uint8_t {
   kGpioOut,  ///< we drive an output line wired to both FSYNC pins
   kGpioIn,   ///< edges on an input line (external timer, PWM loop-back, a chip's INT)
   kTimer,    ///< no wiring at all: pairs are not hardware-synchronous
+  kPwm,      ///< the hardware PWM strobes FSYNC; its edges come back on an input line
 };
 /// The modes' names ([trigger] mode, STATUS): one table, both directions.
-inline constexpr std::array<NamedValue<TriggerMode>, 3> kTriggerModeNames{{
+inline constexpr std::array<NamedValue<TriggerMode>, 4> kTriggerModeNames{{
     {TriggerMode::kGpioOut, "gpio-out"},
     {TriggerMode::kGpioIn, "gpio-in"},
     {TriggerMode::kTimer, "timer"},
+    {TriggerMode::kPwm, "pwm"},
 }};
 
 std::string_view to_string(TriggerMode mode) noexcept;

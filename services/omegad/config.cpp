@@ -89,6 +89,9 @@ void read_trigger(const toml::table* t, TriggerConfig& c, Errors& e) {
   r.string("line", c.line, false);
   // A trigger counts one edge per tick: the table's first two, never "both".
   r.named("edge", c.edge, std::span(kGpioEdgeNames).first<2>());
+  r.string("pwm_chip", c.pwm_chip, false);
+  r.integer("pwm_channel", c.pwm_channel, 0, 15, " (a channel of pwm_chip)");
+  r.string("pwm_sysfs", c.pwm_sysfs, false);
 }
 
 void read_sampling(const toml::table* t, SamplingConfig& c, Errors& e) {
@@ -341,10 +344,18 @@ void cross_check(const toml::table& root, const Config& c, Errors& e) {
                     "(set by the AD0 pin)",
                     c.sensors.addresses[1]));
   }
-  if (c.sensors.source == SensorSource::kSimulated && c.trigger.mode == TriggerMode::kGpioIn) {
+  if (c.sensors.source == SensorSource::kSimulated &&
+      (c.trigger.mode == TriggerMode::kGpioIn || c.trigger.mode == TriggerMode::kPwm)) {
     add("trigger", "mode",
-        "\"gpio-in\" given with sensors.source = \"simulated\"; allowed: \"gpio-out\" (drives the "
-        "simulated FSYNC line) or \"timer\": nothing produces input edges in simulation");
+        fmt::format("\"{}\" given with sensors.source = \"simulated\"; allowed: \"gpio-out\" "
+                    "(drives the simulated FSYNC line) or \"timer\": nothing produces input "
+                    "edges in simulation",
+                    to_string(c.trigger.mode)));
+  }
+  if (c.trigger.mode == TriggerMode::kPwm && c.trigger.edge != GpioEdge::kRising) {
+    add("trigger", "edge",
+        "\"falling\" given with mode = \"pwm\"; allowed: \"rising\": the chips latch the PWM's "
+        "rising edge, so that edge is the strobe's time");
   }
   if (c.record.reference == RecordReference::kTruth &&
       c.sensors.source != SensorSource::kSimulated) {

@@ -76,6 +76,11 @@ struct TriggerConfig {
   /// A line name ("GPIO17") or an offset ("17").
   std::string line = "GPIO17";
   GpioEdge edge = GpioEdge::kRising;  ///< gpio-in only; one edge per tick, so never kBoth
+  /// pwm: the kernel's PWM chip and channel that strobe FSYNC; `line` is
+  /// where the strobe comes back for its edges' timestamps.
+  std::string pwm_chip = "pwmchip0";
+  int pwm_channel = 0;
+  std::string pwm_sysfs = "/sys/class/pwm";  ///< the kernel's PWM class directory
 };
 
 /// How pairs are taken (docs/configuration.md, [sampling] mode).

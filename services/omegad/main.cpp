@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include "gpio/sysfs_pwm.hpp"
+#include "gpio/trigger.hpp"
 #include "omegad/config.hpp"
 #include "omegad/daemon.hpp"
 #include "omegad/logging.hpp"
@@ -47,6 +49,43 @@ int check_config(const std::string& file) {
   return 0;
 }
 
+/// --start-pwm / --stop-pwm: the PWM strobe of trigger.mode = "pwm", set
+/// going or stopped by a process that may write /sys (root: the packaged
+/// unit runs these before and after omegad, whose sandbox keeps /sys
+/// read-only). Without trigger.mode = "pwm" there is nothing to do.
+int pwm_command(const std::string& file, bool start) {
+  const omega::service::ConfigResult result = omega::service::load_config(file);
+  if (!result.config) {
+    print_errors(result);
+    return omega::service::kExitConfig;
+  }
+  const omega::service::Config& config = *result.config;
+  if (config.trigger.mode != omega::TriggerMode::kPwm) {
+    std::printf("%s: trigger.mode = \"%s\": no PWM to %s\n", file.c_str(),
+                std::string(omega::to_string(config.trigger.mode)).c_str(),
+                start ? "start" : "stop");
+    return 0;
+  }
+  try {
+    const omega::PwmSpec spec = omega::service::pwm_spec(config, omega::service::plan_rig(config));
+    if (start) {
+      const omega::SysfsPwm pwm(spec, omega::PwmAccess::kStart);
+      std::printf("%s: running, period %lld ns, high %lld ns\n", pwm.channel_path().c_str(),
+                  static_cast<long long>(pwm.period_ns()), static_cast<long long>(pwm.duty_ns()));
+    } else {
+      omega::stop_pwm(spec);
+      std::printf("%s/%s/pwm%u: stopped\n", spec.root.c_str(), spec.chip.c_str(), spec.channel);
+    }
+  } catch (const omega::service::RigError& error) {
+    std::fprintf(stderr, "%s: %s\n", file.c_str(), error.what());
+    return omega::service::kExitConfig;
+  } catch (const omega::PwmError& error) {
+    std::fprintf(stderr, "omegad: %s\n", error.what());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,6 +109,13 @@ int main(int argc, char** argv) {
   app.add_option("--check-config", check_file,
                  "Validate FILE, print what is wrong (file:line:column: key: problem), exit "
                  "0 if it is usable, 1 if not");
+  bool start_pwm = false;
+  bool stop_pwm = false;
+  app.add_flag("--start-pwm", start_pwm,
+               "With trigger.mode = \"pwm\": program the PWM strobe and leave it running, then "
+               "exit (as root, before omegad starts: the packaged unit does this)");
+  app.add_flag("--stop-pwm", stop_pwm, "Stop the PWM strobe that --start-pwm started, then exit")
+      ->excludes("--start-pwm");
   app.add_flag("-V,--version", version, "Print the release and protocol version");
   app.add_flag("--allow-root", allow_root,
                "Run even as root (not recommended: it needs only the i2c and gpio groups)");
@@ -80,6 +126,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (!check_file.empty()) return check_config(check_file);
+  if (start_pwm || stop_pwm) return pwm_command(config_file, start_pwm);
   if (const std::string refusal = omega::service::refuse_root(geteuid(), allow_root);
       !refusal.empty()) {
     std::fprintf(stderr, "omegad: %s\n", refusal.c_str());

@@ -12,6 +12,7 @@
 #include "gpio/fake_gpio.hpp"
 #include "gpio/gpio_errors.hpp"
 #include "gpio/gpio_out_trigger.hpp"
+#include "gpio/pwm_trigger.hpp"
 #include "gpio/timer_trigger.hpp"
 #include "gpio/trigger_factory.hpp"
 #include "i2c/fake_i2c_bus.hpp"
@@ -43,6 +44,11 @@ constexpr double kFifoMaxBusShare = 0.9;
 /// FIFO mode's strobe: short, so that it tags the first sample after its
 /// edge (and the next only when the edge falls near a sample).
 constexpr MonoNs kFifoStrobeWidthNs = 100'000;
+/// FIFO mode with trigger.mode = "pwm": about 50 strobes a second, each
+/// landing 0.382 of a sample period later in the chips' clocks than the one
+/// before (the golden ratio's fraction spreads them evenly over the period).
+constexpr double kFifoPwmStrobePeriodNs = 20e6;
+constexpr double kFifoPwmPhaseStep = 0.382;
 /// gpio-in: how long after an edge the kernel may stamp it (its interrupt
 /// handler's latency on a Pi; docs/performance.md).
 constexpr MonoNs kGpioInEdgeLatencyNs = 20'000;
@@ -114,7 +120,14 @@ void plan_fifo(const Config& config, MonoNs overhead_ns, RigPlan& plan) {
   f.read_period_ns = read_period;
   f.read_on_tick = config.trigger.mode == TriggerMode::kGpioOut;
   f.alignment.nominal_period_ns = sample_period;
-  f.edge_latency_ns = config.trigger.mode == TriggerMode::kGpioIn ? kGpioInEdgeLatencyNs : 0;
+  const bool edges_in =
+      config.trigger.mode == TriggerMode::kGpioIn || config.trigger.mode == TriggerMode::kPwm;
+  f.edge_latency_ns = edges_in ? kGpioInEdgeLatencyNs : 0;
+  if (config.trigger.mode == TriggerMode::kPwm) {
+    const double periods = std::max(1.0, std::round(kFifoPwmStrobePeriodNs / sample_period));
+    plan.pwm_period_ns = std::llround((periods + kFifoPwmPhaseStep) * sample_period);
+    plan.pwm_duty_ns = plan.timing.strobe_width_ns;
+  }
   f.stall_timeout_ns = std::max<MonoNs>(20 * read_period, 1'000'000'000);
   try {
     validate(f);
@@ -217,6 +230,10 @@ RigPlan plan_rig(const Config& config) {
     throw RigError(fmt::format("sampling.rate_hz = {} does not fit: {}", config.sampling.rate_hz,
                                plan.timing.problem));
   }
+  if (config.trigger.mode == TriggerMode::kPwm) {
+    plan.pwm_period_ns = plan.tick_period_ns;
+    plan.pwm_duty_ns = plan.timing.strobe_width_ns;
+  }
   plan.acquisition =
       AcquisitionConfig{.read_delay_ns = plan.timing.read_delay_ns,
                         .tick_timeout_ns = std::max<MonoNs>(20 * plan.tick_period_ns, 100'000'000),
@@ -224,6 +241,16 @@ RigPlan plan_rig(const Config& config) {
                         .sample_period_ns = plan.sample_period_ns,
                         .tag_window_ns = plan.timing.tag_window_ns};
   return plan;
+}
+
+PwmSpec pwm_spec(const Config& config, const RigPlan& plan) {
+  PwmSpec spec;
+  spec.root = config.trigger.pwm_sysfs;
+  spec.chip = config.trigger.pwm_chip;
+  spec.channel = static_cast<unsigned>(config.trigger.pwm_channel);
+  spec.period_ns = plan.pwm_period_ns;
+  spec.duty_ns = plan.pwm_duty_ns;
+  return spec;
 }
 
 std::string describe_plan(const Config& config, const RigPlan& plan) {
@@ -236,6 +263,9 @@ std::string describe_plan(const Config& config, const RigPlan& plan) {
         config.trigger.mode == TriggerMode::kGpioOut ? "each read strobes FSYNC" : "strobes on",
         config.trigger.mode == TriggerMode::kGpioOut
             ? fmt::format("for {:.0f} us", static_cast<double>(plan.timing.strobe_width_ns) / 1e3)
+        : config.trigger.mode == TriggerMode::kPwm
+            ? fmt::format("the PWM's edges, every {:g} ms",
+                          static_cast<double>(plan.pwm_period_ns) / 1e6)
             : std::string("the gpio-in line"),
         100.0 * plan.fifo_bus_share, 100.0 * plan.fifo_smbus_share);
   }
@@ -439,18 +469,26 @@ void SensorRig::build_hardware(const Config& config, const RigPlan& plan, Clock&
   if (plan.fifo && config.trigger.mode == TriggerMode::kGpioIn) spec.period_ns = 0;
   spec.line = GpioLineSpec{config.trigger.chip, config.trigger.line, "omegad"};
   spec.edge = config.trigger.edge;
+  if (config.trigger.mode == TriggerMode::kPwm) spec.pwm = pwm_spec(config, plan);
   try {
     trigger_ = make_trigger(spec, clock);
   } catch (const GpioLineError& error) {
     throw RigError(error.what());
+  } catch (const PwmError& error) {
+    throw RigError(fmt::format("trigger.mode = \"pwm\": {}", error.what()));
   } catch (const std::invalid_argument& error) {
     throw RigError(fmt::format("trigger: {}", error.what()));
   }
   description_ = fmt::format(
-      "hardware: two MPU-9150 at 0x{:02x}/0x{:02x} on {} ({} kHz); trigger {} on {} line {}",
+      "hardware: two MPU-9150 at 0x{:02x}/0x{:02x} on {} ({} kHz); trigger {} on {} line {}{}",
       config.sensors.addresses[0], config.sensors.addresses[1], config.sensors.bus,
       config.sensors.bus_khz, to_string(config.trigger.mode), config.trigger.chip,
-      config.trigger.line);
+      config.trigger.line,
+      config.trigger.mode == TriggerMode::kPwm
+          ? fmt::format(", strobed by {}/{}/pwm{} every {} ns", config.trigger.pwm_sysfs,
+                        config.trigger.pwm_chip, config.trigger.pwm_channel,
+                        static_cast<const PwmTrigger&>(*trigger_).pwm().period_ns())
+          : std::string());
 }
 
 void SensorRig::bring_up() {

@@ -17,6 +17,7 @@
 #include "acquisition/sync_acquisition.hpp"
 #include "acquisition/sync_timing.hpp"
 #include "clock/clock.hpp"
+#include "gpio/sysfs_pwm.hpp"
 #include "gpio/trigger.hpp"
 #include "i2c/i2c_bus.hpp"
 #include "mpu9150/mpu9150.hpp"
@@ -52,6 +53,12 @@ struct RigPlan {
   bool fifo = false;
   FifoAcquisitionConfig fifo_acquisition;
   MonoNs strobe_dither_ns = 0;  ///< FIFO mode's gpio-out strobes: see PeriodicTiming
+  /// trigger.mode = "pwm": the PWM's period and high time. A pair each
+  /// period in strobe mode; in FIFO mode a strobe every 20 ms or so, a whole
+  /// number of sample periods and 0.382 of one, so that the strobes fall at
+  /// every phase of the chips' clocks in turn.
+  MonoNs pwm_period_ns = 0;
+  MonoNs pwm_duty_ns = 0;
   /// The share of the reader's time the drains of both chips take, with
   /// plain I2C reads and with SMBus blocks (every adapter has those).
   double fifo_bus_share = 0.0;
@@ -60,6 +67,9 @@ struct RigPlan {
 
 /// Throws RigError when the pair rate does not fit the bus and the chips.
 RigPlan plan_rig(const Config& config);
+
+/// trigger.mode = "pwm": the channel [trigger] names, at the plan's period.
+PwmSpec pwm_spec(const Config& config, const RigPlan& plan);
 
 /// What the plan means for the pairs, in one line (the start-up log and
 /// --check-config).

@@ -103,7 +103,8 @@ TEST(LibgpiodBackend, TheFactoryOpensTheConfiguredLineAndChecksTimingFirst) {
   TriggerSpec spec{.mode = TriggerMode::kGpioOut,
                    .period_ns = 2'500'000,
                    .pulse_width_ns = 1'000'000,
-                   .line = kMissing};
+                   .line = kMissing,
+                   .pwm = {}};
   const GpioLineError e = expect_line_error([&] { make_trigger(spec, clock); });
   EXPECT_EQ(e.kind(), GpioErrorKind::kNoChip);
   // A bad width is reported as such even though the chip is missing too.

@@ -288,6 +288,23 @@ TEST(Config, GpioInCannotBeSimulated) {
                                "\"simulated\""));
 }
 
+TEST(Config, PwmNamesItsChannelTakesTheRisingEdgeAndCannotBeSimulated) {
+  const ConfigResult r = parse_config(
+      "[trigger]\nmode = \"pwm\"\npwm_chip = \"pwmchip2\"\npwm_channel = 1\n", "p.toml");
+  ASSERT_TRUE(r.config) << (r.errors.empty() ? "" : r.errors[0].to_string());
+  EXPECT_EQ(r.config->trigger.mode, TriggerMode::kPwm);
+  EXPECT_EQ(r.config->trigger.pwm_chip, "pwmchip2");
+  EXPECT_EQ(r.config->trigger.pwm_channel, 1);
+  EXPECT_EQ(r.config->trigger.pwm_sysfs, "/sys/class/pwm");
+  EXPECT_THAT(only_error(parse_config("[trigger]\nmode = \"pwm\"\nedge = \"falling\"\n", "e.toml")),
+              HasSubstr("trigger.edge: \"falling\" given with mode = \"pwm\""));
+  EXPECT_THAT(only_error(parse_config("[trigger]\nmode = \"pwm\"\npwm_channel = 16\n", "c.toml")),
+              HasSubstr("trigger.pwm_channel: 16 given"));
+  EXPECT_THAT(only_error(parse_config(
+                  "[sensors]\nsource = \"simulated\"\n[trigger]\nmode = \"pwm\"\n", "s.toml")),
+              HasSubstr("trigger.mode: \"pwm\" given with sensors.source = \"simulated\""));
+}
+
 TEST(Config, RecordIsOffByDefaultAndTruthNeedsSimulatedSensors) {
   const Config defaults = *parse_config("", "empty.toml").config;
   EXPECT_TRUE(defaults.record.file.empty());

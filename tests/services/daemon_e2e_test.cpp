@@ -741,6 +741,50 @@ TEST_F(OwnDaemon, ConfigErrorsNameFileLineKeyAndValue) {
   EXPECT_THAT(read_file(err), HasSubstr("sampling.rate_hz = 1000 does not fit"));
 }
 
+TEST_F(OwnDaemon, StartPwmProgramsTheStrobeTheConfigurationNeedsAndStopPwmStopsIt) {
+  // A PWM class laid out as the kernel's, channel 0 already exported.
+  const std::filesystem::path pwm = dir_.path() / "pwm";
+  std::filesystem::create_directories(pwm / "pwmchip0" / "pwm0");
+  for (const char* file : {"pwmchip0/export", "pwmchip0/unexport", "pwmchip0/pwm0/period",
+                           "pwmchip0/pwm0/duty_cycle", "pwmchip0/pwm0/enable"}) {
+    write_file((pwm / file).string(), "0\n");
+  }
+  write_file((pwm / "pwmchip0/npwm").string(), "2\n");
+  const std::string config = dir_.file("pwm.toml");
+  write_file(config, SimConfig("sim-1khz.toml")
+                         .set("sensors", "source", "hardware")
+                         .set("trigger", "mode", "pwm")
+                         .set("trigger", "pwm_sysfs", pwm.string())
+                         .text());
+  const std::string out = dir_.file("out");
+  const std::string err = dir_.file("err");
+  ExitStatus s = run_program({OMEGAD_BINARY, "--config", config, "--start-pwm"}, out, err);
+  ASSERT_EQ(s.code, 0) << read_file(err);
+  // FIFO mode at 1 kHz: 20 sample periods and 0.382 of one, high for 100 us.
+  EXPECT_EQ(read_file((pwm / "pwmchip0/pwm0/period").string()), "20382000");
+  EXPECT_EQ(read_file((pwm / "pwmchip0/pwm0/duty_cycle").string()), "100000");
+  EXPECT_EQ(read_file((pwm / "pwmchip0/pwm0/enable").string()), "1");
+  EXPECT_THAT(read_file(out), HasSubstr("running, period 20382000 ns, high 100000 ns"));
+  s = run_program({OMEGAD_BINARY, "--config", config, "--stop-pwm"}, out, err);
+  ASSERT_EQ(s.code, 0) << read_file(err);
+  EXPECT_EQ(read_file((pwm / "pwmchip0/pwm0/enable").string()), "0");
+  // Another trigger mode: nothing to do, and nothing touched.
+  s = run_program({OMEGAD_BINARY, "--config", std::string(OMEGA_SOURCE_DIR) + "/config/sim.toml",
+                   "--start-pwm"},
+                  out, err);
+  EXPECT_EQ(s.code, 0);
+  EXPECT_THAT(read_file(out), HasSubstr("trigger.mode = \"gpio-out\": no PWM to start"));
+  // A chip the kernel does not have: the fix in the message.
+  write_file(config, SimConfig()
+                         .set("sensors", "source", "hardware")
+                         .set("trigger", "mode", "pwm")
+                         .set("trigger", "pwm_sysfs", (dir_.path() / "none").string())
+                         .text());
+  s = run_program({OMEGAD_BINARY, "--config", config, "--start-pwm"}, out, err);
+  EXPECT_EQ(s.code, 1);
+  EXPECT_THAT(read_file(err), HasSubstr("dtoverlay=pwm,pin=18,func=2"));
+}
+
 TEST_F(OwnDaemon, OmegactlExplainsAMissingDaemon) {
   const std::string out = dir_.file("out");
   const std::string err = dir_.file("err");
