@@ -166,13 +166,15 @@ TEST(DaemonRecord, InFifoModeTheStreamsMakeThePairsAgainBitForBit) {
   EXPECT_EQ(compared, pairs) << "every pair the daemon estimated is made again";
   EXPECT_GT(established, compared / 2) << "most pairs have their timing established";
   // The daemon may stop between a read and the last pairs it made ready:
-  // those few are in the streams but were never estimated.
+  // those are in the streams but were never estimated. One read drains what
+  // the FIFOs gathered since the one before, 5 ms on time, more on a slow
+  // host, but never more than a FIFO holds: 1 024 bytes of 14-byte samples.
   std::uint64_t after = 0;
   while (streams->next(made)) {
     EXPECT_EQ(made.pair.seq, compared + after);
     ++after;
   }
-  EXPECT_LE(after, 10u) << "at most one 5 ms read's pairs beyond the daemon's last";
+  EXPECT_LE(after, 1'024u / 14u) << "at most one read's pairs beyond the daemon's last";
   EXPECT_FALSE(streams->truncated());
 
   // And the estimates: replay of the streams is replay of the pairs.
