@@ -174,7 +174,7 @@ AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
     }
   }
   if (note.lost > 0) bump(missed_, note.lost);
-  if (note.fault) bump(sensor_faults_);
+  if ((out.flags & kPairSensorFault) != 0) bump(sensor_faults_);
   bump(pairs_);
   return AcquireResult::kPair;
 }

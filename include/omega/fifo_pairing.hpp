@@ -30,10 +30,9 @@ class FifoStreamObserver {
   virtual void read_done(const std::array<MonoNs, 2>& drained_ns) noexcept = 0;
 };
 
-/// What one pair says beyond itself, for the acquisition's counters.
+/// What one pair says beyond its flags, for the acquisition's counters.
 struct PairingNote {
   std::uint64_t lost = 0;  ///< chip 0 samples lost just before this pair
-  bool fault = false;      ///< the pair carries kPairSensorFault
 };
 
 class FifoPairing {
@@ -50,6 +49,9 @@ class FifoPairing {
   void read_done(const std::array<MonoNs, 2>& drained_ns) noexcept;
 
   /// The oldest ready pair, with its flags (see FifoAcquisition), or false.
+  /// Pairs are handed out only after a read has ended, until none is left:
+  /// between two chips' drains the aligner may already have one, but its
+  /// read_done_ns would not be its read's. Live and replay take them alike.
   bool next(SamplePair& out, PairingNote& note) noexcept;
 
   [[nodiscard]] AlignmentStatus status() const noexcept { return aligner_.status(); }
@@ -59,6 +61,7 @@ class FifoPairing {
   FifoAligner aligner_;
   FifoStreamObserver* observer_ = nullptr;
   std::array<MonoNs, 2> drained_ns_{};
+  bool read_ended_ = false;  ///< since the last next() that found no pair
   std::uint64_t next_seq_ = 0;
   MonoNs previous_pair_ns_ = 0;
   std::int64_t previous_index_ = -1;

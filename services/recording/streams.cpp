@@ -233,7 +233,6 @@ bool StreamsReader::next_event() {
   } else if (f[0] == "R") {
     expect(3, "R,drained_ns_1,drained_ns_2");
     pairing_.read_done({time_field(f[1], at), time_field(f[2], at)});
-    read_ended_ = true;
   } else if (f[0] == "B") {
     expect(6, "B,chip,restarted,counted_ns,frames_left,n");
     FifoBatch batch;
@@ -292,12 +291,9 @@ bool StreamsReader::next_event() {
 }
 
 bool StreamsReader::next(RecordedPair& row) {
-  // Pairs are taken only once a read has ended, as the live reader takes
-  // them: between the two chips' drains the aligner may already have one,
-  // but its read_done_ns would not yet be the read's.
+  // FifoPairing hands out a read's pairs once the read has ended (its R row).
   PairingNote note;
-  while (!read_ended_ || !pairing_.next(row.pair, note)) {
-    read_ended_ = false;
+  while (!pairing_.next(row.pair, note)) {
     if (!next_event()) return false;
   }
   row.ref_omega = std::numeric_limits<double>::quiet_NaN();

@@ -83,7 +83,6 @@ class StreamsReader final : public PairReader {
   FifoPairing pairing_;
   std::vector<FifoFrame> frames_;
   bool truncated_ = false;
-  bool read_ended_ = false;  ///< the last event was a read's end: its pairs may be taken
   std::uint64_t rows_ = 0;
   std::uint64_t events_ = 0;
 };

@@ -20,11 +20,15 @@ void FifoPairing::add_batch(const FifoBatch& batch) noexcept {
 void FifoPairing::read_done(const std::array<MonoNs, 2>& drained_ns) noexcept {
   if (observer_ != nullptr) observer_->read_done(drained_ns);
   drained_ns_ = drained_ns;
+  read_ended_ = true;
 }
 
 bool FifoPairing::next(SamplePair& out, PairingNote& note) noexcept {
   AlignedPair aligned;
-  if (!aligner_.next_pair(aligned)) return false;
+  if (!read_ended_ || !aligner_.next_pair(aligned)) {
+    read_ended_ = false;
+    return false;
+  }
   note = PairingNote{};
   out = SamplePair{};
   out.seq = next_seq_++;
@@ -53,7 +57,6 @@ bool FifoPairing::next(SamplePair& out, PairingNote& note) noexcept {
   if (aligned.partner_missing || aligned.stale) {
     // No sensor 2 value near this instant, or a frozen output: not data.
     flags |= kPairSensorFault;
-    note.fault = true;
   }
   if (aligned.stream_start && out.seq > 0) flags |= kPairSensorRecovered;
   out.flags = flags;
