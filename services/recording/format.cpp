@@ -109,6 +109,17 @@ AffineMap parse_affine(std::string_view text, const std::string& where, std::str
 
 }  // namespace
 
+int saturation_mask(const ImuSample& s) noexcept {
+  return (s.accel_saturated ? kSatAccel : 0) | (s.gyro_saturated ? kSatGyro : 0);
+}
+
+bool set_saturation(ImuSample& s, int mask) noexcept {
+  if (mask < 0 || mask > (kSatAccel | kSatGyro)) return false;
+  s.accel_saturated = (mask & kSatAccel) != 0;
+  s.gyro_saturated = (mask & kSatGyro) != 0;
+  return true;
+}
+
 std::string_view to_string(ReferenceSource source) noexcept {
   switch (source) {
     case ReferenceSource::kNone: return "none";
@@ -187,7 +198,7 @@ void append_row(std::string& out, const RecordedPair& row, bool with_reference) 
                    r.gyro[0], r.gyro[1], r.gyro[2]);
   }
   for (const ImuSample& s : p.imu) {
-    const int sat = (s.accel_saturated ? kSatAccel : 0) | (s.gyro_saturated ? kSatGyro : 0);
+    const int sat = saturation_mask(s);
     fmt::format_to(it, ",{},{},{},{},{},{},{},{}", s.accel_mps2.x(), s.accel_mps2.y(),
                    s.accel_mps2.z(), s.gyro_radps.x(), s.gyro_radps.y(), s.gyro_radps.z(),
                    s.temperature_c, sat);
@@ -414,9 +425,7 @@ RecordedPair parse_row(std::string_view line, bool with_reference, const std::st
     next(s.temperature_c, "a number");
     int sat = 0;
     next(sat, "a saturation mask 0..3");
-    if (sat < 0 || sat > 3) fail(where, fmt::format("saturation mask {} is not 0..3", sat));
-    s.accel_saturated = (sat & kSatAccel) != 0;
-    s.gyro_saturated = (sat & kSatGyro) != 0;
+    if (!set_saturation(s, sat)) fail(where, fmt::format("saturation mask {} is not 0..3", sat));
   }
   if (with_reference) next(row.ref_omega, "a rate in rad/s (or nan)");
   return row;

@@ -87,6 +87,12 @@ struct RecordedPair {
 [[nodiscard]] std::string_view to_string(ReferenceSource source) noexcept;
 [[nodiscard]] bool is_estimator_kind(std::string_view kind) noexcept;
 
+/// A sample's sat_i mask (docs/recording.md): 1 an accelerometer count at
+/// full scale, 2 a gyro count, 3 both. The stream recording's frames use it too.
+[[nodiscard]] int saturation_mask(const ImuSample& sample) noexcept;
+/// Sets the sample's saturation marks from `mask`; false when it is not 0..3.
+[[nodiscard]] bool set_saturation(ImuSample& sample, int mask) noexcept;
+
 /// The header lines and the column line, each ended by '\n'.
 [[nodiscard]] std::string format_header(const RecordingHeader& header);
 /// The "# key = value" lines alone, without the first line and the columns

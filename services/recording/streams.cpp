@@ -119,7 +119,7 @@ void append_batch_head(std::string& out, std::size_t chip, bool restarted, MonoN
 void append_frame(std::string& out, const FifoFrame& f) {
   const RawImu& r = f.raw;
   const ImuSample& s = f.si;
-  const int sat = (s.accel_saturated ? 1 : 0) | (s.gyro_saturated ? 2 : 0);
+  const int sat = saturation_mask(s);
   fmt::format_to(std::back_inserter(out), "F,{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                  r.accel[0], r.accel[1], r.accel[2], r.temperature, r.gyro[0], r.gyro[1], r.gyro[2],
                  s.accel_mps2.x(), s.accel_mps2.y(), s.accel_mps2.z(), s.gyro_radps.x(),
@@ -272,10 +272,9 @@ bool StreamsReader::next_event() {
       frame.raw.temperature = field<std::int16_t>(v[4], row_at, "a 16-bit count");
       frame.si.temperature_c = field<double>(v[14], row_at, "a number");
       const int sat = field<int>(v[15], row_at, "a saturation mask 0..3");
-      if (sat < 0 || sat > 3)
+      if (!set_saturation(frame.si, sat)) {
         stream_fail(row_at, fmt::format("saturation mask {} is not 0..3", sat));
-      frame.si.accel_saturated = (sat & 1) != 0;
-      frame.si.gyro_saturated = (sat & 2) != 0;
+      }
       frame.fsync_tag = field_flag(v[16], row_at, "fsync") ? 1 : 0;
       frame.stale = field_flag(v[17], row_at, "stale");
     }
