@@ -63,9 +63,6 @@ class SysfsPwm {
  private:
   void program();
   void check() const;
-  void write(const std::string& file, const std::string& value) const;
-  [[nodiscard]] std::string read(const std::string& file) const;
-  [[nodiscard]] MonoNs read_ns(const std::string& file) const;
 
   PwmSpec spec_;
   PwmAccess access_;

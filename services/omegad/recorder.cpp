@@ -220,7 +220,7 @@ void Recorder::run() {
 }
 
 void Recorder::drain_streams() {
-  if (!streams_ || !status_.streams) return;
+  if (!streams_) return;  // status_.streams is set with it
   const bool was_active = status_.streams->active;
   const bool active = was_active && streams_->drain();
   if (was_active && !active && !streams_->error().empty()) {

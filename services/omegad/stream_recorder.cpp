@@ -23,14 +23,18 @@ bool StreamRecorder::room_for(std::size_t n) noexcept {
   return false;
 }
 
-void StreamRecorder::strobe(MonoNs low_ns, MonoNs high_ns) noexcept {
+void StreamRecorder::push_times(Kind kind, MonoNs a_ns, MonoNs b_ns) noexcept {
   if (!room_for(1)) return;
   const std::uint64_t w = written_.load(std::memory_order_relaxed);
   Event& e = slot(w);
-  e.kind = Kind::kStrobe;
-  e.a_ns = low_ns;
-  e.b_ns = high_ns;
+  e.kind = kind;
+  e.a_ns = a_ns;
+  e.b_ns = b_ns;
   written_.store(w + 1, std::memory_order_release);
+}
+
+void StreamRecorder::strobe(MonoNs low_ns, MonoNs high_ns) noexcept {
+  push_times(Kind::kStrobe, low_ns, high_ns);
 }
 
 void StreamRecorder::batch(const FifoBatch& batch) noexcept {
@@ -53,13 +57,7 @@ void StreamRecorder::batch(const FifoBatch& batch) noexcept {
 }
 
 void StreamRecorder::read_done(const std::array<MonoNs, 2>& drained_ns) noexcept {
-  if (!room_for(1)) return;
-  const std::uint64_t w = written_.load(std::memory_order_relaxed);
-  Event& e = slot(w);
-  e.kind = Kind::kRead;
-  e.a_ns = drained_ns[0];
-  e.b_ns = drained_ns[1];
-  written_.store(w + 1, std::memory_order_release);
+  push_times(Kind::kRead, drained_ns[0], drained_ns[1]);
 }
 
 bool StreamRecorder::drain() {

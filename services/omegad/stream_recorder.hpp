@@ -60,6 +60,8 @@ class StreamRecorder final : public FifoStreamObserver {
   };
   /// Room for `n` more events; when there is none the stream ends here.
   bool room_for(std::size_t n) noexcept;
+  /// A strobe or a read's end: one event of two times.
+  void push_times(Kind kind, MonoNs a_ns, MonoNs b_ns) noexcept;
   [[nodiscard]] Event& slot(std::uint64_t index) noexcept { return ring_[index % kCapacity]; }
   void end(const std::string& why);
 
