@@ -14,8 +14,8 @@
 //
 // The second table is the FIFO mode: both chips sample on their own clocks
 // into their FIFOs and a reader drains them every P ms (FIFO_COUNT, then
-// whole frames: one plain I2C read each, or SMBus blocks of whole frames;
-// a backlog in turns of 16 frames per chip), with one health check per chip
+// what it counted in turns of 16 frames per chip, as FifoAcquisition
+// does), with one health check per chip
 // per wake-up. It gives the bus occupancy, the wake-ups per pair, the
 // samples lost with one stall of T ms injected into the reader (none may
 // be), how long the FIFO's depth lasts at the rate, and the longest stall
@@ -131,8 +131,6 @@ struct FifoResult {
   std::uint64_t samples = 0;  ///< taken by the chips while drained
 };
 
-constexpr std::size_t kTurnFrames = 16;
-
 /// Two chips at `div` in FIFO mode, drained every `period_ns` for `seconds`,
 /// with one reader stall of `stall_ns` half-way.
 FifoResult measure_fifo(FakeBusTiming timing, const Variant& v, bool long_reads, std::uint8_t div,
@@ -171,14 +169,15 @@ FifoResult measure_fifo(FakeBusTiming timing, const Variant& v, bool long_reads,
   bool stalled = false;
   while (clock.now() < end) {
     const MonoNs wake = clock.now();
-    // After a stall, a backlog is drained in turns of kTurnFrames per chip,
-    // so that one chip's long drain does not overflow the other's FIFO.
-    // A bus that cannot keep up would never empty them: one period at most.
-    bool more = true;
-    while (more && clock.now() - wake < period_ns) {
+    // As FifoAcquisition reads: each chip counted, then what was counted
+    // drained in turns of kFifoTurnFrames, alternating between them.
+    const std::size_t turn = kFifoTurnFrames;
+    bool first = true;
+    for (bool more = true; more; first = false) {
       more = false;
       for (Mpu9150* imu : {&a, &b}) {
-        const FifoDrain d = imu->read_fifo(std::span<SensorRead>(out.data(), kTurnFrames));
+        const std::span<SensorRead> chunk(out.data(), turn);
+        const FifoDrain d = first ? imu->read_fifo(chunk) : imu->read_fifo_counted(chunk);
         r.frames += d.frames;
         more = more || d.frames_left > 0;
       }

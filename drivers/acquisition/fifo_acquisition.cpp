@@ -8,12 +8,9 @@
 namespace omega {
 namespace {
 
-/// Frames one drain can take: a whole FIFO of the smallest frame (the
+/// Frames one turn can take: a whole FIFO of the smallest frame (the
 /// accelerometer alone, 6 bytes).
-constexpr std::size_t kFramesPerDrain = mpu9150::kFifoBytes / 6 + 1;
-/// A drain that leaves frames behind (its output was full) goes again, this
-/// many times at most, so that one read period's work stays bounded.
-constexpr int kDrainsPerRead = 4;
+constexpr std::size_t kFramesPerTurn = mpu9150::kFifoBytes / 6 + 1;
 
 std::uint64_t get(const AcquisitionCounter& counter) noexcept {
   return counter.load(std::memory_order_relaxed);
@@ -46,8 +43,8 @@ FifoAcquisition::FifoAcquisition(Trigger& trigger, Mpu9150& first, Mpu9150& seco
       clock_(clock),
       config_(config),
       pairing_(config.alignment),
-      reads_(kFramesPerDrain),
-      frames_(kFramesPerDrain) {
+      reads_(kFramesPerTurn),
+      frames_(kFramesPerTurn) {
   validate(config_);
   for (const Mpu9150* chip : chips_) {
     if (!chip->config().fifo) {
@@ -109,47 +106,56 @@ void FifoAcquisition::add_strobe(const Tick& tick) noexcept {
                       tick.t_ns + tick.uncertainty_ns);
 }
 
-void FifoAcquisition::drain(std::size_t chip) noexcept {
+bool FifoAcquisition::drain_turn(std::size_t chip, bool first) noexcept {
   Mpu9150& imu = *chips_[chip];
-  for (int round = 0; round < kDrainsPerRead; ++round) {
-    const FifoDrain d = imu.read_fifo(reads_);
-    switch (d.status) {
-      case FifoDrainStatus::kOk:
-      case FifoDrainStatus::kRestarted: break;
-      case FifoDrainStatus::kOverflow: bump(overflows_[chip]); break;
-      case FifoDrainStatus::kMisaligned: bump(misaligned_[chip]); break;
-      case FifoDrainStatus::kFailed: bump(read_failures_[chip]); break;
-      case FifoDrainStatus::kNotReady:
-      case FifoDrainStatus::kNotFilling: bump(not_ready_[chip]); break;
-    }
-    if (d.frames == 0) {
-      // The recovery (a reset, a reconfiguration) advances by one step per read.
-      if (d.status != FifoDrainStatus::kOk) imu.service();
-      return;
-    }
-    const bool restarted = d.status == FifoDrainStatus::kRestarted;
-    if (restarted) {
-      if (started_[chip]) {
-        bump(restarts_[chip]);
-        bump(recoveries_);
-      }
-      started_[chip] = true;
-    }
-    for (std::size_t i = 0; i < d.frames; ++i) {
-      frames_[i] = FifoFrame{reads_[i].raw, reads_[i].si, reads_[i].fsync_tag, reads_[i].stale};
-      if (reads_[i].stale) bump(stale_[chip]);
-    }
-    pairing_.add_batch({.chip = chip,
-                        .restarted = restarted,
-                        .counted_ns = d.count_read_ns,
-                        .frames_left = d.frames_left,
-                        .frames = std::span<const FifoFrame>(frames_.data(), d.frames)});
-    bump(frames_drained_[chip], d.frames);
-    drained_ns_[chip] = d.done_ns;
-    last_frame_ns_ = d.done_ns;
-    if (d.frames_left == 0) break;
+  const std::span<SensorRead> out(reads_.data(), std::min(reads_.size(), config_.turn_frames));
+  const FifoDrain d = first ? imu.read_fifo(out) : imu.read_fifo_counted(out);
+  switch (d.status) {
+    case FifoDrainStatus::kOk:
+    case FifoDrainStatus::kRestarted: break;
+    case FifoDrainStatus::kOverflow: bump(overflows_[chip]); break;
+    case FifoDrainStatus::kMisaligned: bump(misaligned_[chip]); break;
+    case FifoDrainStatus::kFailed: bump(read_failures_[chip]); break;
+    case FifoDrainStatus::kNotReady:
+    case FifoDrainStatus::kNotFilling: bump(not_ready_[chip]); break;
   }
-  imu.service();
+  if (d.frames == 0) return false;
+  const bool restarted = d.status == FifoDrainStatus::kRestarted;
+  if (restarted) {
+    if (started_[chip]) {
+      bump(restarts_[chip]);
+      bump(recoveries_);
+    }
+    started_[chip] = true;
+  }
+  for (std::size_t i = 0; i < d.frames; ++i) {
+    frames_[i] = FifoFrame{reads_[i].raw, reads_[i].si, reads_[i].fsync_tag, reads_[i].stale};
+    if (reads_[i].stale) bump(stale_[chip]);
+  }
+  pairing_.add_batch({.chip = chip,
+                      .restarted = restarted,
+                      .counted_ns = d.count_read_ns,
+                      .frames_left = d.frames_left,
+                      .frames = std::span<const FifoFrame>(frames_.data(), d.frames)});
+  bump(frames_drained_[chip], d.frames);
+  drained_ns_[chip] = d.done_ns;
+  last_frame_ns_ = d.done_ns;
+  return d.frames_left > 0;
+}
+
+bool FifoAcquisition::read_turn() noexcept {
+  const bool first = !read_turns_started_;
+  read_turns_started_ = true;
+  for (std::size_t chip = 0; chip < 2; ++chip) {
+    if (first || !caught_up_[chip]) caught_up_[chip] = !drain_turn(chip, first);
+  }
+  // The pairs this turn completed go on now, before the next turn's reads.
+  pairing_.read_done(drained_ns_);
+  if (!(caught_up_[0] && caught_up_[1])) return false;
+  // The chips' health checks, and any recovery (a reset, a
+  // reconfiguration), advance one step per read.
+  for (Mpu9150* chip : chips_) chip->service();
+  return true;
 }
 
 AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
@@ -162,10 +168,13 @@ AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
   }
   PairingNote note;
   while (!pairing_.next(out, note)) {
-    if (!wait_for_read()) return AcquireResult::kStopped;
-    drain(0);
-    drain(1);
-    pairing_.read_done(drained_ns_);
+    if (!reading_) {
+      if (!wait_for_read()) return AcquireResult::kStopped;
+      reading_ = true;
+      read_turns_started_ = false;
+    }
+    if (!read_turn()) continue;
+    reading_ = false;
     if (last_frame_ns_ == 0) last_frame_ns_ = clock_.now();
     if (clock_.now() - last_frame_ns_ > config_.stall_timeout_ns) {
       bump(timeouts_);

@@ -20,9 +20,11 @@
 //                        for bit (a frozen output; counted as stale).
 //  kPairSensorRecovered  chip 0's first sample after its FIFO restarted.
 //
-// next() hands out the pairs of the last drain, one per call, and drains
-// again only when they are gone: one wake-up per read period, not per pair.
-// It does not allocate, lock or throw.
+// A read counts each FIFO (FIFO_COUNT) and drains what it counted in turns
+// that alternate between the chips (FifoAcquisitionConfig::turn_frames);
+// the pairs a turn completes are handed on before the next turn's
+// transfers, and neither FIFO waits for the other's whole backlog. next() hands out those pairs one
+// per call: one wake-up per read period, not per pair. It does not allocate, lock or throw.
 #pragma once
 
 #include <array>
@@ -49,6 +51,12 @@ struct FifoAcquisitionConfig {
   /// false (gpio-in): reads on their own deadlines; the edges made elsewhere
   /// wait in the kernel with their timestamps meanwhile.
   bool read_on_tick = false;
+  /// Frames a turn takes from one chip (kFifoTurnFrames). Shorter turns
+  /// hand the oldest samples on sooner but cost a transfer each: 2 frames
+  /// cut the wire model's p99 latency from 9.6 to 6.9 ms at 1 kHz every
+  /// 5 ms, but not the live daemon's, whose every transfer is a wake-up
+  /// (docs/performance.md).
+  std::size_t turn_frames = kFifoTurnFrames;
   /// The alignment; nominal_period_ns is the chips' configured sample period.
   AlignmentConfig alignment;
   /// How long after the edge the trigger's time may be (gpio-in: the
@@ -97,7 +105,13 @@ class FifoAcquisition final : public PairSource {
   /// False when the trigger was stopped.
   bool wait_for_read() noexcept;
   void add_strobe(const Tick& tick) noexcept;
-  void drain(std::size_t chip) noexcept;
+  /// One turn of one chip: up to fifo_turn_frames() frames to the aligner,
+  /// the first turn of a read after FIFO_COUNT, the others of the frames it
+  /// counted. True when counted frames are left.
+  bool drain_turn(std::size_t chip, bool first) noexcept;
+  /// One turn of each chip with counted frames left, and the pairs it
+  /// completed released. True when the read is over.
+  bool read_turn() noexcept;
 
   Trigger& trigger_;
   std::array<Mpu9150*, 2> chips_;
@@ -109,6 +123,9 @@ class FifoAcquisition final : public PairSource {
   MonoNs next_read_ns_ = 0;
   MonoNs last_frame_ns_ = 0;
   std::array<MonoNs, 2> drained_ns_{};
+  std::array<bool, 2> caught_up_{};  ///< no frame the read counted is left
+  bool reading_ = false;             ///< a read's turns are under way
+  bool read_turns_started_ = false;
   std::array<bool, 2> started_{};
   bool streams_started_ = false;
 

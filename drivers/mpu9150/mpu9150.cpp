@@ -447,6 +447,7 @@ void Mpu9150::note_failed_transfer(I2cStatus status) noexcept {
 
 void Mpu9150::begin_recovery() noexcept {
   recovering_ = true;
+  fifo_counted_left_ = 0;
   report_recovered_ = false;
   consecutive_failures_ = 0;
   next_check_ = 0;

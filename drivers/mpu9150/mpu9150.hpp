@@ -273,6 +273,18 @@ struct FifoDrainCost {
 FifoDrainCost fifo_drain_cost(std::size_t frame_bytes, std::size_t frames,
                               bool long_reads) noexcept;
 
+/// Frames a reader takes from one chip in one turn of a read before it
+/// turns to the other chip: a backlog after a stall is drained alternately,
+/// so neither FIFO overflows waiting for the other's (55 frames of one chip
+/// take 20 ms in SMBus blocks). A read every 5 ms at 1 kHz is one turn.
+inline constexpr std::size_t kFifoTurnFrames = 16;
+
+/// The bus work of reading `frames` frames counted by one FIFO_COUNT read,
+/// in turns of `turn_frames` (one data transfer each, or SMBus blocks), as
+/// read_fifo() and read_fifo_counted() do it.
+FifoDrainCost fifo_read_cost(std::size_t frame_bytes, std::size_t frames, bool long_reads,
+                             std::size_t turn_frames = kFifoTurnFrames) noexcept;
+
 /// Human name of a register for messages ("PWR_MGMT_1"), or "" if unknown.
 std::string_view mpu9150_register_name(std::uint8_t reg) noexcept;
 
@@ -289,6 +301,10 @@ class Mpu9150 final : public Sensor {
   /// oldest first (one plain I2C read where the adapter has them, else SMBus
   /// block reads of whole frames). Never blocks longer than the transfers.
   FifoDrain read_fifo(std::span<SensorRead> out) noexcept;
+  /// FIFO mode: as read_fifo(), but of the frames the last count left
+  /// behind, without reading FIFO_COUNT again (they are still there: the
+  /// FIFO only grew since). Nothing left: no transfer, frames = 0.
+  FifoDrain read_fifo_counted(std::span<SensorRead> out) noexcept;
   /// FIFO mode: empties the FIFO (FIFO_RESET), so that the next frames
   /// start a stream, as after bring-up; two chips' streams can start
   /// together this way.
@@ -326,6 +342,8 @@ class Mpu9150 final : public Sensor {
   void check_one_register() noexcept;
   void note_failed_transfer(I2cStatus status) noexcept;
   I2cStatus read_fifo_bytes(std::span<std::uint8_t> bytes) noexcept;
+  /// Reads up to out.size() of the frames the last FIFO_COUNT left unread.
+  FifoDrain read_counted(std::span<SensorRead> out, FifoDrain drain) noexcept;
   void parse_block(std::span<std::uint8_t> block, SensorRead& out) noexcept;
   /// Keeps `block` (parsed) and counts a repeat of the one before: true once
   /// it has repeated repeats_before_stale times in a row (a frozen output).
@@ -359,9 +377,11 @@ class Mpu9150 final : public Sensor {
   std::uint32_t repeats_ = 0;  ///< consecutive reads equal to the one before
   std::array<std::uint8_t, kI2cMaxBlock> block_{};
   std::array<std::uint8_t, mpu9150::kFifoBytes> fifo_bytes_{};
-  bool fifo_fresh_ = false;        ///< the FIFO was reset: the next frames start a stream
-  bool fifo_reset_due_ = false;    ///< a failed drain left the FIFO's alignment unknown
-  MonoNs last_fifo_frame_ns_ = 0;  ///< when a drain last found frames (or the FIFO started)
+  bool fifo_fresh_ = false;            ///< the FIFO was reset: the next frames start a stream
+  bool fifo_reset_due_ = false;        ///< a failed drain left the FIFO's alignment unknown
+  std::size_t fifo_counted_left_ = 0;  ///< frames the last FIFO_COUNT read left unread
+  MonoNs fifo_counted_ns_ = 0;         ///< when that count was read
+  MonoNs last_fifo_frame_ns_ = 0;      ///< when a drain last found frames (or the FIFO started)
   std::array<std::uint8_t, kI2cMaxBlock> previous_block_{};
   bool have_previous_block_ = false;
   std::array<std::uint8_t, 8> previous_mag_{};

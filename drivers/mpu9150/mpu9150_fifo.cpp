@@ -15,6 +15,10 @@ namespace {
 // stopped sampling, not a drain that came early.
 constexpr MonoNs kFifoStallNs = 50'000'000;
 constexpr double kFifoStallPeriods = 8.0;
+/// The share of the time a FIFO takes to fill within which frames it
+/// counted are still read without counting again: room for the chips'
+/// clocks running up to a few percent fast.
+constexpr double kFifoFillMargin = 0.8;
 
 }  // namespace
 
@@ -36,6 +40,22 @@ FifoDrainCost fifo_drain_cost(std::size_t frame_bytes, std::size_t frames,
   return cost;
 }
 
+FifoDrainCost fifo_read_cost(std::size_t frame_bytes, std::size_t frames, bool long_reads,
+                             std::size_t turn_frames) noexcept {
+  const std::size_t turn = std::max<std::size_t>(1, turn_frames);
+  FifoDrainCost total = fifo_drain_cost(frame_bytes, std::min(turn, frames), long_reads);
+  for (std::size_t left = frames - std::min(turn, frames); left > 0;) {
+    const std::size_t n = std::min(turn, left);
+    // Without the FIFO_COUNT read each further turn is its data alone.
+    const FifoDrainCost more = fifo_drain_cost(frame_bytes, n, long_reads);
+    const FifoDrainCost count = fifo_drain_cost(frame_bytes, 0, long_reads);
+    total.bits += more.bits - count.bits;
+    total.transfers += more.transfers - count.transfers;
+    left -= n;
+  }
+  return total;
+}
+
 I2cStatus Mpu9150::restart_fifo() noexcept {
   const I2cStatus s =
       bus_.write_byte(config_.address, reg::kRegUserCtrl,
@@ -43,6 +63,7 @@ I2cStatus Mpu9150::restart_fifo() noexcept {
   if (s != I2cStatus::kOk) return s;
   ++counters_.fifo_resets;
   fifo_fresh_ = true;
+  fifo_counted_left_ = 0;
   fifo_reset_due_ = false;
   last_fifo_frame_ns_ = clock_.now();
   return s;
@@ -127,17 +148,50 @@ FifoDrain Mpu9150::read_fifo(std::span<SensorRead> out) noexcept {
     return drain;
   }
 
-  const std::size_t available = count / frame;
-  drain.frames = std::min(available, out.size());
-  drain.frames_left = available - drain.frames;
+  fifo_counted_left_ = count / frame;
+  fifo_counted_ns_ = drain.count_read_ns;
+  return read_counted(out, drain);
+}
+
+FifoDrain Mpu9150::read_fifo_counted(std::span<SensorRead> out) noexcept {
+  FifoDrain drain;
+  if (state_ != Mpu9150State::kRunning || plan_.fifo_frame_bytes == 0 || fifo_reset_due_) {
+    fifo_counted_left_ = 0;
+  }
+  if (fifo_counted_left_ == 0) {
+    drain.count_read_ns = fifo_counted_ns_;
+    drain.done_ns = clock_.now();
+    drain.status = FifoDrainStatus::kOk;
+    return drain;
+  }
+  // A full FIFO drops its oldest bytes one by one, so frames counted before
+  // it filled up are no longer where the count put them: a reader held up
+  // for that long (a host stall within a read) counts again, which sees it.
+  const std::size_t frame = plan_.fifo_frame_bytes;
+  const double room = static_cast<double>((reg::kFifoBytes - frame) / frame - fifo_counted_left_);
+  const double fill_ns = kFifoFillMargin * room * 1e9 / sample_rate_hz(config_);
+  if (static_cast<double>(clock_.now() - fifo_counted_ns_) > fill_ns) return read_fifo(out);
+  drain.count_read_ns = fifo_counted_ns_;
+  return read_counted(out, drain);
+}
+
+FifoDrain Mpu9150::read_counted(std::span<SensorRead> out, FifoDrain drain) noexcept {
+  const std::size_t frame = plan_.fifo_frame_bytes;
+  drain.frames = std::min(fifo_counted_left_, out.size());
+  drain.frames_left = fifo_counted_left_ - drain.frames;
+  fifo_counted_left_ = drain.frames_left;
   const std::span<std::uint8_t> bytes(fifo_bytes_.data(), drain.frames * frame);
   if (const I2cStatus s = read_fifo_bytes(bytes); s != I2cStatus::kOk) {
     // How much a failed transfer popped is unknown: nothing read is used,
     // and the stream starts again after a reset.
     fifo_reset_due_ = true;
+    fifo_counted_left_ = 0;
+    note_failed_transfer(s);
     drain.frames = 0;
     drain.frames_left = 0;
-    return failed(s);
+    drain.done_ns = clock_.now();
+    drain.status = FifoDrainStatus::kFailed;
+    return drain;
   }
   drain.done_ns = clock_.now();
   last_fifo_frame_ns_ = drain.done_ns;

@@ -8,7 +8,9 @@
 // the chips' truth, not against the aligner's own estimate.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <vector>
 
@@ -63,12 +65,13 @@ FakeMpu9150Options clock_error(double ppm) {
 }
 
 struct FifoRig {
-  FifoRig(double ppm_a, double ppm_b)
+  FifoRig(double ppm_a, double ppm_b, bool long_reads = true,
+          std::size_t turn_frames = kFifoTurnFrames)
       : chip_a(clock, &source_a, clock_error(ppm_a)),
         chip_b(clock, &source_b, clock_error(ppm_b)),
         imu_a(bus, clock, fifo_config(0x68)),
         imu_b(bus, clock, fifo_config(0x69)) {
-    bus.set_long_reads(true);
+    bus.set_long_reads(long_reads);
     bus.attach(0x68, chip_a);
     bus.attach(0x69, chip_b);
     EXPECT_TRUE(imu_a.bring_up().ok());
@@ -81,11 +84,16 @@ struct FifoRig {
     });
     trigger = std::make_unique<GpioOutTrigger>(
         std::move(line), clock,
-        GpioOutTriggerConfig{.timing = {.period_ns = kStrobePeriod, .dither_ns = kSamplePeriod},
+        GpioOutTriggerConfig{.timing = {.period_ns = kStrobePeriod,
+                                        // Late by up to half a period still strobes, as
+                                        // in the daemon (sensor_rig.cpp).
+                                        .max_lateness_ns = kStrobePeriod / 2,
+                                        .dither_ns = kSamplePeriod},
                              .pulse_width_ns = 100'000});
     FifoAcquisitionConfig config;
     config.read_period_ns = kStrobePeriod;
     config.read_on_tick = true;
+    config.turn_frames = turn_frames;
     config.alignment.nominal_period_ns = static_cast<double>(kSamplePeriod);
     acquisition = std::make_unique<FifoAcquisition>(*trigger, imu_a, imu_b, clock, config);
   }
@@ -205,6 +213,52 @@ TEST(FifoAcquisitionOnFakeChips, AStallLongerThanTheFifoIsFlaggedAndRecovered) {
   // Settled again once the windows refill.
   EXPECT_LT(rms(settled_skews_us(after, kFifoStart + 6'500'000'000)), 20.0);
   EXPECT_EQ(after.back().flags & kPairTimingUnsettled, 0u);
+}
+
+/// From each sample's instant to the moment next() handed its pair on, at
+/// 1 kHz on a 400 kHz bus read every 5 ms: the latency's 99th percentile.
+/// A sample waits up to a read period in its FIFO, then for the turns that
+/// read it and its partner.
+double latency_p99_ms(bool long_reads, std::size_t turn_frames, double& bus_share) {
+  FifoRig rig(5'000.0, -5'000.0, long_reads, turn_frames);
+  rig.run_until(kFifoStart + 2'000'000'000);
+  const FakeBusCounters bus_before = rig.bus.counters();
+  const MonoNs from = rig.clock.now();
+  std::vector<double> latency_ms;
+  SamplePair pair;
+  while (rig.clock.now() < kFifoStart + 6'000'000'000) {
+    EXPECT_EQ(rig.acquisition->next(pair), AcquireResult::kPair);
+    EXPECT_EQ(pair.flags & (kPairAfterMissedTick | kPairSensorFault), 0u);
+    latency_ms.push_back(static_cast<double>(rig.clock.now() - pair.tick_ns) * 1e-6);
+  }
+  bus_share = static_cast<double>(rig.bus.counters().busy_ns - bus_before.busy_ns) /
+              static_cast<double>(rig.clock.now() - from);
+  EXPECT_GT(latency_ms.size(), 3'900u);
+  EXPECT_EQ(rig.acquisition->reader_counters().overflows[0] +
+                rig.acquisition->reader_counters().overflows[1],
+            0u);
+  std::sort(latency_ms.begin(), latency_ms.end());
+  EXPECT_GT(latency_ms.front(), 0.0);
+  const double p99 = latency_ms[latency_ms.size() * 99 / 100];
+  std::printf("turns of %zu frames, %s reads: latency p50 %.2f p99 %.2f max %.2f ms, bus %.1f %%\n",
+              turn_frames, long_reads ? "plain" : "SMBus", latency_ms[latency_ms.size() / 2], p99,
+              latency_ms.back(), 100.0 * bus_share);
+  return p99;
+}
+
+TEST(FifoAcquisitionOnFakeChips, APairWaitsForItsReadAndItsTurnsNotForMore) {
+  for (const bool long_reads : {true, false}) {
+    double bus = 0.0;
+    // One turn a chip (5 frames): a read period, then both chips' drains
+    // (82 % of the bus, 4 ms).
+    EXPECT_LT(latency_p99_ms(long_reads, kFifoTurnFrames, bus), 10.0);
+    EXPECT_LT(bus, 0.85);
+    // Turns of one SMBus block (2 frames): a read period and the first
+    // turn of both chips (1.7 ms), for more transfers (plain reads: the
+    // SMBus reads' cost).
+    EXPECT_LT(latency_p99_ms(long_reads, 2, bus), 7.5);
+    EXPECT_LT(bus, 0.85);
+  }
 }
 
 TEST(FifoAcquisitionOnFakeChips, AFrozenOutputIsAFaultNotData) {

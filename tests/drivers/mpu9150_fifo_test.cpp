@@ -307,6 +307,51 @@ TEST(Mpu9150Fifo, AStallShorterThanTheFifoLosesNothingALongerOneIsAnOverflow) {
   expect_consecutive_samples(after);
 }
 
+TEST(Mpu9150Fifo, CountedFramesAreReadInTurnsWithoutCountingAgain) {
+  DrainRig rig;
+  ASSERT_TRUE(rig.imu->bring_up().ok());
+  rig.drain_for(20'000'000);
+  rig.clock.advance(10'000'000);
+  rig.bus.enable_log(true);
+  std::array<SensorRead, 2> turn{};
+  std::vector<SensorRead> frames = rig.frames;
+  const FifoDrain first = rig.imu->read_fifo(turn);
+  ASSERT_EQ(first.frames, 2u);
+  ASSERT_GE(first.frames_left, 8u);
+  for (std::size_t i = 0; i < first.frames; ++i) frames.push_back(turn[i]);
+  std::size_t left = first.frames_left;
+  while (left > 0) {
+    const FifoDrain d = rig.imu->read_fifo_counted(turn);
+    EXPECT_EQ(d.count_read_ns, first.count_read_ns) << "the turns' frames are the count's";
+    EXPECT_EQ(d.frames, std::min<std::size_t>(2, left));
+    EXPECT_EQ(d.frames_left, left - d.frames);
+    for (std::size_t i = 0; i < d.frames; ++i) frames.push_back(turn[i]);
+    left = d.frames_left;
+  }
+  EXPECT_EQ(rig.imu->read_fifo_counted(turn).frames, 0u) << "nothing counted is left";
+  expect_consecutive_samples(frames);
+  std::size_t count_reads = 0;
+  for (const FakeTransfer& t : rig.bus.log()) count_reads += t.reg == reg::kRegFifoCountH ? 1 : 0;
+  EXPECT_EQ(count_reads, 1u);
+}
+
+TEST(Mpu9150Fifo, AReaderHeldUpUntilTheFifoCouldHaveFilledCountsAgain) {
+  // A full FIFO drops its oldest bytes one at a time: frames counted before
+  // would be read across frame boundaries. The driver counts again instead
+  // and finds the overflow.
+  DrainRig rig;
+  ASSERT_TRUE(rig.imu->bring_up().ok());
+  rig.drain_for(20'000'000);
+  rig.clock.advance(10'000'000);
+  std::array<SensorRead, 2> turn{};
+  ASSERT_GT(rig.imu->read_fifo(turn).frames_left, 0u);
+  rig.clock.advance(80'000'000);  // 1,024 bytes of 14-byte frames hold 73 ms
+  const FifoDrain d = rig.imu->read_fifo_counted(turn);
+  EXPECT_EQ(d.status, FifoDrainStatus::kOverflow);
+  EXPECT_EQ(d.frames, 0u);
+  EXPECT_NE(std::string(rig.imu->last_error()).find("overflowed"), std::string::npos);
+}
+
 TEST(Mpu9150Fifo, ACountOfPartFramesResetsTheFifo) {
   DrainRig rig;
   ASSERT_TRUE(rig.imu->bring_up().ok());
