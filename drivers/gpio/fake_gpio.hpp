@@ -11,6 +11,7 @@
 
 #include "clock/clock.hpp"
 #include "gpio/gpio_line.hpp"
+#include "gpio/pwm_waveform.hpp"
 
 namespace omega {
 
@@ -82,6 +83,40 @@ class FakeGpioEdgeInput final : public GpioEdgeInput {
   std::deque<GpioEdgeEvent> edges_;
   std::atomic<bool> interrupted_{false};
   bool fail_next_ = false;
+  std::uint64_t dropped_ = 0;
+};
+
+/// The looped-back input of a hardware PWM (trigger.mode = "pwm" on the
+/// simulated rig): each rising edge of `wave`, stamped as the kernel stamps
+/// it, up to max_stamp_latency_ns after the edge (pseudo-random, from
+/// `seed`). Edges are made as time passes, for as long as it runs; like the
+/// kernel's queue it keeps at most queue_capacity unread edges and drops the
+/// later ones.
+class FakePwmEdgeInput final : public GpioEdgeInput {
+ public:
+  FakePwmEdgeInput(Clock& clock, const PwmWaveform& wave, MonoNs max_stamp_latency_ns,
+                   std::uint64_t seed,
+                   std::size_t queue_capacity = FakeGpioEdgeInput::kKernelV1QueueCapacity);
+
+  GpioWaitResult wait(GpioEdgeEvent& out, MonoNs timeout_ns) noexcept override;
+  void interrupt() noexcept override { interrupted_.store(true, std::memory_order_release); }
+  [[nodiscard]] std::string describe() const override { return "simulated PWM loop-back input"; }
+  [[nodiscard]] std::uint64_t dropped() const noexcept { return dropped_; }
+
+ private:
+  /// The k-th edge's kernel stamp.
+  [[nodiscard]] MonoNs stamp(std::int64_t k) const noexcept;
+  /// Queues the edges stamped by `now` (dropping what the queue cannot hold).
+  void arrive(MonoNs now) noexcept;
+
+  Clock& clock_;
+  PwmWaveform wave_;
+  MonoNs max_latency_ns_;
+  std::uint64_t seed_;
+  std::size_t capacity_;
+  std::deque<GpioEdgeEvent> queued_;
+  std::int64_t next_edge_ = 0;  ///< the first edge not yet queued or dropped
+  std::atomic<bool> interrupted_{false};
   std::uint64_t dropped_ = 0;
 };
 

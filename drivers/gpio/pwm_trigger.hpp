@@ -28,4 +28,17 @@ class PwmTrigger final : public TriggerDecorator {
   std::unique_ptr<SysfsPwm> pwm_;
 };
 
+/// Mode "pwm" on the simulated rig: the edges of a simulated PWM
+/// (FakePwmEdgeInput, through a gpio-in trigger), with no sysfs PWM to own.
+class SimulatedPwmTrigger final : public TriggerDecorator {
+ public:
+  explicit SimulatedPwmTrigger(std::unique_ptr<Trigger> edges)
+      : TriggerDecorator(std::move(edges)) {}
+
+  WaitResult wait(Tick& tick, MonoNs timeout_ns) noexcept override {
+    return inner().wait(tick, timeout_ns);
+  }
+  [[nodiscard]] TriggerMode mode() const noexcept override { return TriggerMode::kPwm; }
+};
+
 }  // namespace omega

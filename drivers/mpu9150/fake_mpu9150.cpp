@@ -110,6 +110,8 @@ void FakeMpu9150::advance_to(MonoNs t) noexcept {
     const std::uint64_t skipped = pending - kMaxCatchUpSamples;
     samples_taken_ += skipped;
     next_index_ += skipped;
+    last_sample_ns_ =
+        anchor_ns_ + static_cast<MonoNs>(std::llround((next_index_ - 1) * period_ns_));
     fsync_latch_ = fsync_pin_ && !ignoring_strobe_;
     pending = kMaxCatchUpSamples;
   }
@@ -121,10 +123,13 @@ void FakeMpu9150::advance_to(MonoNs t) noexcept {
 
 void FakeMpu9150::take_sample(MonoNs t, std::uint64_t samples_after) noexcept {
   ++samples_taken_;
-  last_sample_ns_ = t;
   // The latch is sampled into the data, then follows the pin again (RM 4.3).
-  const bool tag = fsync_latch_;
+  bool tag = fsync_latch_;
   fsync_latch_ = fsync_pin_ && !ignoring_strobe_;
+  if (fsync_wave_) {
+    tag = fsync_wave_->level_at(last_sample_ns_) || fsync_wave_->rises_in(last_sample_ns_, t);
+  }
+  last_sample_ns_ = t;
 
   // Only what a host can still read is computed: the newest sample of a
   // batch, and the samples whose bytes the FIFO holds after it. The bytes of
@@ -424,8 +429,15 @@ void FakeMpu9150::power_on_reset() noexcept {
 
 // ------------------------------------------------------------ pins, knobs
 
+void FakeMpu9150::drive_fsync(const PwmWaveform& wave) noexcept {
+  std::lock_guard lock(mutex_);
+  advance_to(clock_.now());
+  fsync_wave_ = wave;
+}
+
 void FakeMpu9150::set_fsync_level(bool level) noexcept {
   std::lock_guard lock(mutex_);
+  if (fsync_wave_) return;
   advance_to(clock_.now());
   if (level == fsync_pin_ && !ignoring_strobe_) return;
   if (level) {

@@ -45,6 +45,7 @@
 #include <optional>
 
 #include "clock/clock.hpp"
+#include "gpio/pwm_waveform.hpp"
 #include "i2c/fake_i2c_bus.hpp"
 #include "mpu9150/fake_ak8975.hpp"
 #include "mpu9150/mpu9150_registers.hpp"
@@ -87,6 +88,10 @@ class FakeMpu9150 final : public FakeI2cDevice {
 
   /// The FSYNC pin. Called by the fake GPIO line at the strobe's edges.
   void set_fsync_level(bool level) noexcept;
+  /// The FSYNC pin driven by a hardware PWM from now on: each sample's latch
+  /// is what `wave` did since the sample before (a rising edge, or high at
+  /// it), whenever the sample is taken; set_fsync_level() is ignored.
+  void drive_fsync(const PwmWaveform& wave) noexcept;
 
   // --- Fault knobs ---
   /// A brown-out: every register back to its reset value (SLEEP set), the
@@ -157,6 +162,7 @@ class FakeMpu9150 final : public FakeI2cDevice {
   std::uint64_t samples_taken_ = 0;
   MonoNs last_sample_ns_ = 0;
 
+  std::optional<PwmWaveform> fsync_wave_;
   bool fsync_pin_ = false;
   bool fsync_latch_ = false;
   std::uint32_t strobes_to_miss_ = 0;

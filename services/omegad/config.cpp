@@ -344,13 +344,11 @@ void cross_check(const toml::table& root, const Config& c, Errors& e) {
                     "(set by the AD0 pin)",
                     c.sensors.addresses[1]));
   }
-  if (c.sensors.source == SensorSource::kSimulated &&
-      (c.trigger.mode == TriggerMode::kGpioIn || c.trigger.mode == TriggerMode::kPwm)) {
+  if (c.sensors.source == SensorSource::kSimulated && c.trigger.mode == TriggerMode::kGpioIn) {
     add("trigger", "mode",
-        fmt::format("\"{}\" given with sensors.source = \"simulated\"; allowed: \"gpio-out\" "
-                    "(drives the simulated FSYNC line) or \"timer\": nothing produces input "
-                    "edges in simulation",
-                    to_string(c.trigger.mode)));
+        "\"gpio-in\" given with sensors.source = \"simulated\"; allowed: \"gpio-out\" (drives "
+        "the simulated FSYNC line), \"pwm\" (a simulated PWM drives it and its looped-back "
+        "input) or \"timer\": nothing else produces input edges in simulation");
   }
   if (c.trigger.mode == TriggerMode::kPwm && c.trigger.edge != GpioEdge::kRising) {
     add("trigger", "edge",

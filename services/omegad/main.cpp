@@ -66,6 +66,12 @@ int pwm_command(const std::string& file, bool start) {
                 start ? "start" : "stop");
     return 0;
   }
+  if (config.sensors.source == omega::service::SensorSource::kSimulated) {
+    // The simulated rig has its own PWM, which runs with the daemon.
+    std::printf("%s: sensors.source = \"simulated\": the PWM is simulated, nothing to %s\n",
+                file.c_str(), start ? "start" : "stop");
+    return 0;
+  }
   try {
     const omega::PwmSpec spec = omega::service::pwm_spec(config, omega::service::plan_rig(config));
     if (start) {

@@ -11,6 +11,7 @@
 
 #include "gpio/fake_gpio.hpp"
 #include "gpio/gpio_errors.hpp"
+#include "gpio/gpio_in_trigger.hpp"
 #include "gpio/gpio_out_trigger.hpp"
 #include "gpio/pwm_trigger.hpp"
 #include "gpio/timer_trigger.hpp"
@@ -433,6 +434,18 @@ void SensorRig::build_simulated(const Config& config, const RigPlan& plan, Clock
         std::move(line), clock,
         GpioOutTriggerConfig{.timing = periodic_timing(plan),
                              .pulse_width_ns = plan.timing.strobe_width_ns});
+  } else if (config.trigger.mode == TriggerMode::kPwm) {
+    // A hardware PWM on both FSYNC pins, looped back to an input line the
+    // kernel stamps: the chips see its edges when they happen, the trigger
+    // when it wakes, with the stamp's latency (docs/install.md's wiring).
+    const PwmWaveform wave{.first_rise_ns = start_ns + plan.pwm_period_ns,
+                           .period_ns = plan.pwm_period_ns,
+                           .high_ns = plan.pwm_duty_ns};
+    for (auto& chip : chips_) chip->drive_fsync(wave);
+    auto edges = std::make_unique<GpioInTrigger>(
+        std::make_unique<FakePwmEdgeInput>(clock, wave, kGpioInEdgeLatencyNs, s.seed),
+        GpioInTriggerConfig{.expected_period_ns = plan.pwm_period_ns, .fsync_wired = true});
+    trigger_ = std::make_unique<SimulatedPwmTrigger>(std::move(edges));
   } else {
     trigger_ = std::make_unique<TimerTrigger>(clock, periodic_timing(plan));
   }

@@ -2,6 +2,7 @@
 // every instant is exact, and stop() from another thread on the real clock.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <thread>
@@ -194,6 +195,52 @@ struct StrobeRig {
   std::vector<LevelChange> changes;
   std::unique_ptr<GpioOutTrigger> trigger;
 };
+
+TEST(FakePwmEdgeInput, EachRisingEdgeComesWithAStampAtMostTheLatencyLate) {
+  ManualClock clock(1'000'000'000);
+  const PwmWaveform wave{
+      .first_rise_ns = 1'010'000'000, .period_ns = 20'000'000, .high_ns = 100'000};
+  FakePwmEdgeInput input(clock, wave, 20'000, 7);
+  std::vector<MonoNs> lags;
+  for (std::int64_t k = 0; k < 200; ++k) {
+    GpioEdgeEvent edge;
+    ASSERT_EQ(input.wait(edge, 30'000'000), GpioWaitResult::kEdge);
+    EXPECT_TRUE(edge.rising);
+    EXPECT_EQ(clock.now(), edge.t_ns) << "delivered when stamped";
+    lags.push_back(edge.t_ns - wave.rise(k));
+  }
+  const auto [low, high] = std::minmax_element(lags.begin(), lags.end());
+  EXPECT_GE(*low, 0);
+  EXPECT_LT(*high, 20'000);
+  EXPECT_GT(*high - *low, 10'000) << "the stamps' latency varies as an interrupt's does";
+  // The same seed stamps the same edges the same way.
+  ManualClock again(1'000'000'000);
+  FakePwmEdgeInput twin(again, wave, 20'000, 7);
+  GpioEdgeEvent edge;
+  ASSERT_EQ(twin.wait(edge, 30'000'000), GpioWaitResult::kEdge);
+  EXPECT_EQ(edge.t_ns - wave.rise(0), lags[0]);
+  // No edge within the timeout: a timeout, the clock at its end.
+  const MonoNs before = again.now();
+  EXPECT_EQ(twin.wait(edge, 1'000'000), GpioWaitResult::kTimeout);
+  EXPECT_EQ(again.now(), before + 1'000'000);
+}
+
+TEST(FakePwmEdgeInput, EdgesNobodyReadBeyondTheKernelsQueueAreDropped) {
+  ManualClock clock(0);
+  FakePwmEdgeInput input(
+      clock, {.first_rise_ns = 1'000'000, .period_ns = 1'000'000, .high_ns = 100'000}, 0, 1);
+  clock.advance(40'500'000);  // 40 edges while nobody reads
+  std::vector<MonoNs> got;
+  GpioEdgeEvent edge;
+  while (input.wait(edge, 0) == GpioWaitResult::kEdge) got.push_back(edge.t_ns);
+  ASSERT_EQ(got.size(), FakeGpioEdgeInput::kKernelV1QueueCapacity);
+  EXPECT_EQ(got.front(), 1'000'000);
+  EXPECT_EQ(input.dropped(), 40u - FakeGpioEdgeInput::kKernelV1QueueCapacity);
+  ASSERT_EQ(input.wait(edge, 2'000'000), GpioWaitResult::kEdge);
+  EXPECT_EQ(edge.t_ns, 41'000'000) << "the next edge after the drops";
+  input.interrupt();
+  EXPECT_EQ(input.wait(edge, 2'000'000), GpioWaitResult::kInterrupted);
+}
 
 TEST(GpioOutTrigger, PulsesTheLineAtEachDeadlineForTheConfiguredWidth) {
   StrobeRig rig(kMs, 300 * kUs);

@@ -155,6 +155,40 @@ TEST(FakeMpu9150Fifo, TheFsyncTagTravelsInTheFrameOfTheSampleAfterTheStrobe) {
   }
 }
 
+TEST(FakeMpu9150Fifo, APwmOnFsyncTagsWhatItDidSinceTheSampleBefore) {
+  FifoBench b;
+  b.set(reg::kRegConfig, static_cast<std::uint8_t>((reg::kExtSyncTempOutL << 3) | 0x01));
+  b.set(reg::kRegSmplrtDiv, 0x00);
+  b.set(reg::kRegFifoEn, reg::kFifoEnAccel | reg::kFifoEnTemp);
+  b.set(reg::kRegUserCtrl, reg::kUserCtrlFifoEn);
+  b.set(reg::kRegPwrMgmt1, reg::kClkselPllGyroX);
+  // Samples every 1 ms from the PWR_MGMT_1 write; rising edges at 0.5 ms
+  // past each 4 ms, high 100 us (a pulse between two samples), then high
+  // 2.2 ms from 16.5 ms on (a pulse two samples see high).
+  const MonoNs t0 = b.clock.now();
+  b.chip.drive_fsync(
+      PwmWaveform{.first_rise_ns = t0 + 500'000, .period_ns = 4'000'000, .high_ns = 100'000});
+  b.chip.set_fsync_level(true);  // ignored: the PWM drives the pin
+  b.clock.advance(12'300'000);   // samples at 1..12 ms
+  ASSERT_EQ(b.count(), 12u * 8u);
+  std::array<std::uint8_t, 8> frame{};
+  for (int i = 1; i <= 12; ++i) {
+    ASSERT_EQ(b.bus.read_block(0x68, reg::kRegFifoRw, frame), I2cStatus::kOk);
+    // Edges at 0.5, 4.5, 8.5 ms: the samples at 1, 5, 9 ms carry them.
+    EXPECT_EQ(frame[7] & 1, i % 4 == 1 ? 1 : 0) << "sample at " << i << " ms";
+  }
+  b.chip.drive_fsync(
+      PwmWaveform{.first_rise_ns = t0 + 12'500'000, .period_ns = 8'000'000, .high_ns = 2'200'000});
+  b.clock.advance(4'000'000);  // samples at 13..16 ms: high over 12.5-14.7 ms
+  ASSERT_EQ(b.count(), 4u * 8u);
+  for (int i = 13; i <= 16; ++i) {
+    ASSERT_EQ(b.bus.read_block(0x68, reg::kRegFifoRw, frame), I2cStatus::kOk);
+    // The edge (13 ms), the pin high at the sample before (14 ms: high at
+    // 13 ms; 15 ms: high at 14 ms), low by 15 ms.
+    EXPECT_EQ(frame[7] & 1, i <= 15 ? 1 : 0) << "sample at " << i << " ms";
+  }
+}
+
 // ------------------------------------------------------------------ driver
 
 /// A driver in FIFO mode at 1 kHz on a timed 400 kHz bus.

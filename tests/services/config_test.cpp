@@ -300,9 +300,14 @@ TEST(Config, PwmNamesItsChannelTakesTheRisingEdgeAndCannotBeSimulated) {
               HasSubstr("trigger.edge: \"falling\" given with mode = \"pwm\""));
   EXPECT_THAT(only_error(parse_config("[trigger]\nmode = \"pwm\"\npwm_channel = 16\n", "c.toml")),
               HasSubstr("trigger.pwm_channel: 16 given"));
+  // The simulated rig has a PWM of its own; an input line nothing drives it
+  // has not.
+  EXPECT_TRUE(
+      parse_config("[sensors]\nsource = \"simulated\"\n[trigger]\nmode = \"pwm\"\n", "s.toml")
+          .config);
   EXPECT_THAT(only_error(parse_config(
-                  "[sensors]\nsource = \"simulated\"\n[trigger]\nmode = \"pwm\"\n", "s.toml")),
-              HasSubstr("trigger.mode: \"pwm\" given with sensors.source = \"simulated\""));
+                  "[sensors]\nsource = \"simulated\"\n[trigger]\nmode = \"gpio-in\"\n", "s.toml")),
+              HasSubstr("trigger.mode: \"gpio-in\" given with sensors.source = \"simulated\""));
 }
 
 TEST(Config, RecordIsOffByDefaultAndTruthNeedsSimulatedSensors) {

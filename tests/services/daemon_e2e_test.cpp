@@ -462,6 +462,89 @@ TEST(SimTruth, TheFifoModeAtOneKilohertzAlignsTheChipsAndAddsNoError) {
   EXPECT_EQ(daemon.terminate().code, 0) << daemon.log();
 }
 
+TEST(SimTruth, AHardwarePwmStrobesTheFifoModeOnItsOwnClock) {
+  // trigger.mode = "pwm" on the simulated rig: a simulated PWM drives both
+  // chips' FSYNC pins about 50 times a second, and its looped-back input
+  // gives the edges with a kernel stamp up to 20 us late. No thread strobes:
+  // the tags must still place both chips' samples on one instant.
+  TempDir dir;
+  DaemonProcess daemon(dir, SimConfig("sim-1khz.toml")
+                                .set("simulation", "sensor_errors", "none")
+                                .set("trigger", "mode", "pwm")
+                                .text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  std::vector<LineClient> clients;
+  clients.emplace_back(daemon.socket());
+  clients[0].read_json();
+  wait_for_uptime(clients[0], 2.0);
+  LineClient probe(daemon.socket());
+  probe.read_json();
+  const json before = probe.request(R"({"cmd":"status"})", "STATUS");
+  clients[0].request(R"({"cmd":"watch"})", "WATCH");
+  const std::vector<json> messages = collect(clients, 3000)[0].messages;
+  ASSERT_GT(messages.size(), 2'000u);
+  std::size_t synced = 0;
+  for (const json& m : messages) {
+    const auto flags = m["flags"].get<std::vector<std::string>>();
+    if (std::find(flags.begin(), flags.end(), "synced") != flags.end()) ++synced;
+  }
+  EXPECT_EQ(synced, messages.size()) << "every pair's timing is proven by the PWM's tags";
+  const TruthComparison c = compare_with_truth(messages);
+  ASSERT_GT(c.centripetal_used, 1'000u);
+  EXPECT_LT(c.centripetal_rms_degps, 0.2);
+  EXPECT_LT(std::abs(c.gyro_offset_ms), 0.3) << "a pair's time is its samples' instant";
+
+  const json status = probe.request(R"({"cmd":"status"})", "STATUS");
+  EXPECT_EQ(status["trigger"]["mode"], "pwm");
+  EXPECT_EQ(status["trigger"]["hardware_synchronous"], true);
+  const json& fifo = status["fifo"];
+  EXPECT_TRUE(fifo["timing_established"].get<bool>()) << status.dump();
+  EXPECT_NEAR(fifo["clock_ratio"].get<double>(), 1.0 / 1.01, 1e-4);
+  EXPECT_GT(fifo["skew_estimate_us"].get<double>(), 0.0);
+  EXPECT_LT(fifo["skew_estimate_us"].get<double>(), 100.0);
+  // The PWM's period is 20 sample periods and 0.382 of one: 49 strobes a
+  // second, whatever the reads do.
+  const double strobes_per_s =
+      (fifo["strobes"].get<double>() - before["fifo"]["strobes"].get<double>()) /
+      (status["uptime_s"].get<double>() - before["uptime_s"].get<double>());
+  EXPECT_NEAR(strobes_per_s, 1e3 / 20.382, 3.0);
+  EXPECT_EQ(daemon.terminate().code, 0) << daemon.log();
+}
+
+TEST(SimTruth, AHardwarePwmStrobesEachPairInTheStrobeMode) {
+  // The strobe-per-pair mode on the simulated PWM: each rising edge is a
+  // tick (its kernel stamp the pair's time), and both chips' tags prove the
+  // pair was taken after it.
+  TempDir dir;
+  DaemonProcess daemon(dir, SimConfig("sim.toml")
+                                .set("simulation", "sensor_errors", "none")
+                                .set("trigger", "mode", "pwm")
+                                .text());
+  ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
+  std::vector<LineClient> clients;
+  clients.emplace_back(daemon.socket());
+  clients[0].read_json();
+  wait_for_uptime(clients[0], 1.5);
+  clients[0].request(R"({"cmd":"watch"})", "WATCH");
+  const std::vector<json> messages = collect(clients, 3000)[0].messages;
+  ASSERT_GT(messages.size(), 400u);
+  std::size_t synced = 0;
+  for (const json& m : messages) {
+    const auto flags = m["flags"].get<std::vector<std::string>>();
+    if (std::find(flags.begin(), flags.end(), "synced") != flags.end()) ++synced;
+  }
+  // A desktop without real-time scheduling wakes late now and then: such a
+  // pair is read after its tag window and is not flagged synced.
+  EXPECT_GT(static_cast<double>(synced), 0.95 * static_cast<double>(messages.size()));
+  LineClient probe(daemon.socket());
+  probe.read_json();
+  const json status = probe.request(R"({"cmd":"status"})", "STATUS");
+  EXPECT_EQ(status["trigger"]["mode"], "pwm");
+  EXPECT_EQ(status["trigger"]["hardware_synchronous"], true);
+  EXPECT_NEAR(status["sampling"]["measured_rate_hz"].get<double>(), 200.0, 10.0);
+  EXPECT_EQ(daemon.terminate().code, 0) << daemon.log();
+}
+
 TEST(SimTruth, ChipsOnOneClkinReferenceAreFittedWithOnePeriod) {
   // Both simulated boards on one CLKIN reference (clock_source
   // "external-19m2"): the alignment fits one period for both and only the
