@@ -135,13 +135,19 @@ TEST(FakeMpu9150Fifo, ADeviceResetEmptiesAndStopsIt) {
   EXPECT_EQ(b.count(), 0u);
 }
 
-TEST(FakeMpu9150Fifo, TheFsyncTagTravelsInTheFrameOfTheSampleAfterTheStrobe) {
-  FifoBench b;
+/// 1 kHz, accelerometer and temperature into the FIFO, the FSYNC latch in
+/// TEMP_OUT_L bit 0; sampling from now.
+void start_accel_temp_with_fsync_tag(FifoBench& b) {
   b.set(reg::kRegConfig, static_cast<std::uint8_t>((reg::kExtSyncTempOutL << 3) | 0x01));
   b.set(reg::kRegSmplrtDiv, 0x00);
   b.set(reg::kRegFifoEn, reg::kFifoEnAccel | reg::kFifoEnTemp);
   b.set(reg::kRegUserCtrl, reg::kUserCtrlFifoEn);
   b.set(reg::kRegPwrMgmt1, reg::kClkselPllGyroX);
+}
+
+TEST(FakeMpu9150Fifo, TheFsyncTagTravelsInTheFrameOfTheSampleAfterTheStrobe) {
+  FifoBench b;
+  start_accel_temp_with_fsync_tag(b);
   b.clock.advance(3'300'000);  // samples at 1, 2, 3 ms
   b.chip.set_fsync_level(true);
   b.clock.advance(100'000);
@@ -157,11 +163,7 @@ TEST(FakeMpu9150Fifo, TheFsyncTagTravelsInTheFrameOfTheSampleAfterTheStrobe) {
 
 TEST(FakeMpu9150Fifo, APwmOnFsyncTagsWhatItDidSinceTheSampleBefore) {
   FifoBench b;
-  b.set(reg::kRegConfig, static_cast<std::uint8_t>((reg::kExtSyncTempOutL << 3) | 0x01));
-  b.set(reg::kRegSmplrtDiv, 0x00);
-  b.set(reg::kRegFifoEn, reg::kFifoEnAccel | reg::kFifoEnTemp);
-  b.set(reg::kRegUserCtrl, reg::kUserCtrlFifoEn);
-  b.set(reg::kRegPwrMgmt1, reg::kClkselPllGyroX);
+  start_accel_temp_with_fsync_tag(b);
   // Samples every 1 ms from the PWR_MGMT_1 write; rising edges at 0.5 ms
   // past each 4 ms, high 100 us (a pulse between two samples), then high
   // 2.2 ms from 16.5 ms on (a pulse two samples see high).

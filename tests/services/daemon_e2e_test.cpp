@@ -346,6 +346,26 @@ void wait_for_uptime(LineClient& client, double seconds) {
   }
 }
 
+/// Every pair for `duration_ms`, once the daemon has run `after_s`.
+std::vector<json> watch_every_pair(const DaemonProcess& daemon, double after_s, int duration_ms) {
+  std::vector<LineClient> clients;
+  clients.emplace_back(daemon.socket());
+  clients[0].read_json();
+  wait_for_uptime(clients[0], after_s);
+  clients[0].request(R"({"cmd":"watch"})", "WATCH");
+  return collect(clients, duration_ms)[0].messages;
+}
+
+/// How many of `messages` carry `flag`.
+std::size_t count_flagged(const std::vector<json>& messages, const std::string& flag) {
+  std::size_t n = 0;
+  for (const json& m : messages) {
+    const auto flags = m["flags"].get<std::vector<std::string>>();
+    if (std::find(flags.begin(), flags.end(), flag) != flags.end()) ++n;
+  }
+  return n;
+}
+
 TEST_F(SimDaemon, FusedEstimatesAgreeWithTheTruthWithinTheirSigma) {
   // The shipped simulation: residual calibration errors and noise on both
   // chips, 5 to 9 s after start-up (the arm swings in phase with the wall
@@ -421,19 +441,10 @@ TEST(SimTruth, TheFifoModeAtOneKilohertzAlignsTheChipsAndAddsNoError) {
   DaemonProcess daemon(
       dir, SimConfig("sim-1khz.toml").set("simulation", "sensor_errors", "none").text());
   ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
-  std::vector<LineClient> clients;
-  clients.emplace_back(daemon.socket());
-  clients[0].read_json();
-  wait_for_uptime(clients[0], 1.5);
-  clients[0].request(R"({"cmd":"watch"})", "WATCH");
-  const std::vector<json> messages = collect(clients, 3000)[0].messages;
+  const std::vector<json> messages = watch_every_pair(daemon, 1.5, 3000);
   ASSERT_GT(messages.size(), 2'000u);
-  std::size_t unsettled = 0;
-  for (const json& m : messages) {
-    const auto flags = m["flags"].get<std::vector<std::string>>();
-    if (std::find(flags.begin(), flags.end(), "timing_unsettled") != flags.end()) ++unsettled;
-  }
-  EXPECT_EQ(unsettled, 0u) << "the clocks are fitted well within a second";
+  EXPECT_EQ(count_flagged(messages, "timing_unsettled"), 0u)
+      << "the clocks are fitted well within a second";
   const TruthComparison c = compare_with_truth(messages);
   ASSERT_GT(c.centripetal_used, 1'000u);
   EXPECT_LT(c.centripetal_rms_degps, 0.2);
@@ -473,22 +484,14 @@ TEST(SimTruth, AHardwarePwmStrobesTheFifoModeOnItsOwnClock) {
                                 .set("trigger", "mode", "pwm")
                                 .text());
   ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
-  std::vector<LineClient> clients;
-  clients.emplace_back(daemon.socket());
-  clients[0].read_json();
-  wait_for_uptime(clients[0], 2.0);
   LineClient probe(daemon.socket());
   probe.read_json();
+  wait_for_uptime(probe, 2.0);
   const json before = probe.request(R"({"cmd":"status"})", "STATUS");
-  clients[0].request(R"({"cmd":"watch"})", "WATCH");
-  const std::vector<json> messages = collect(clients, 3000)[0].messages;
+  const std::vector<json> messages = watch_every_pair(daemon, 2.0, 3000);
   ASSERT_GT(messages.size(), 2'000u);
-  std::size_t synced = 0;
-  for (const json& m : messages) {
-    const auto flags = m["flags"].get<std::vector<std::string>>();
-    if (std::find(flags.begin(), flags.end(), "synced") != flags.end()) ++synced;
-  }
-  EXPECT_EQ(synced, messages.size()) << "every pair's timing is proven by the PWM's tags";
+  EXPECT_EQ(count_flagged(messages, "synced"), messages.size())
+      << "every pair's timing is proven by the PWM's tags";
   const TruthComparison c = compare_with_truth(messages);
   ASSERT_GT(c.centripetal_used, 1'000u);
   EXPECT_LT(c.centripetal_rms_degps, 0.2);
@@ -521,21 +524,12 @@ TEST(SimTruth, AHardwarePwmStrobesEachPairInTheStrobeMode) {
                                 .set("trigger", "mode", "pwm")
                                 .text());
   ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
-  std::vector<LineClient> clients;
-  clients.emplace_back(daemon.socket());
-  clients[0].read_json();
-  wait_for_uptime(clients[0], 1.5);
-  clients[0].request(R"({"cmd":"watch"})", "WATCH");
-  const std::vector<json> messages = collect(clients, 3000)[0].messages;
+  const std::vector<json> messages = watch_every_pair(daemon, 1.5, 3000);
   ASSERT_GT(messages.size(), 400u);
-  std::size_t synced = 0;
-  for (const json& m : messages) {
-    const auto flags = m["flags"].get<std::vector<std::string>>();
-    if (std::find(flags.begin(), flags.end(), "synced") != flags.end()) ++synced;
-  }
   // A desktop without real-time scheduling wakes late now and then: such a
   // pair is read after its tag window and is not flagged synced.
-  EXPECT_GT(static_cast<double>(synced), 0.95 * static_cast<double>(messages.size()));
+  EXPECT_GT(static_cast<double>(count_flagged(messages, "synced")),
+            0.95 * static_cast<double>(messages.size()));
   LineClient probe(daemon.socket());
   probe.read_json();
   const json status = probe.request(R"({"cmd":"status"})", "STATUS");
@@ -556,12 +550,7 @@ TEST(SimTruth, ChipsOnOneClkinReferenceAreFittedWithOnePeriod) {
                                 .set("sensors", "clock_source", "external-19m2")
                                 .text());
   ASSERT_TRUE(daemon.wait_ready()) << daemon.log();
-  std::vector<LineClient> clients;
-  clients.emplace_back(daemon.socket());
-  clients[0].read_json();
-  wait_for_uptime(clients[0], 1.5);
-  clients[0].request(R"({"cmd":"watch"})", "WATCH");
-  const std::vector<json> messages = collect(clients, 3000)[0].messages;
+  const std::vector<json> messages = watch_every_pair(daemon, 1.5, 3000);
   ASSERT_GT(messages.size(), 2'000u);
   const TruthComparison c = compare_with_truth(messages);
   ASSERT_GT(c.centripetal_used, 1'000u);
