@@ -23,8 +23,9 @@
 // A read counts each FIFO (FIFO_COUNT) and drains what it counted in turns
 // that alternate between the chips (FifoAcquisitionConfig::turn_frames);
 // the pairs a turn completes are handed on before the next turn's
-// transfers, and neither FIFO waits for the other's whole backlog. next() hands out those pairs one
-// per call: one wake-up per read period, not per pair. It does not allocate, lock or throw.
+// transfers, and neither FIFO waits for the other's whole backlog. next()
+// hands out those pairs one per call: one wake-up per read period, not per
+// pair. It does not allocate, lock or throw.
 #pragma once
 
 #include <array>
@@ -105,7 +106,7 @@ class FifoAcquisition final : public PairSource {
   /// False when the trigger was stopped.
   bool wait_for_read() noexcept;
   void add_strobe(const Tick& tick) noexcept;
-  /// One turn of one chip: up to fifo_turn_frames() frames to the aligner,
+  /// One turn of one chip: up to turn_frames frames to the aligner,
   /// the first turn of a read after FIFO_COUNT, the others of the frames it
   /// counted. True when counted frames are left.
   bool drain_turn(std::size_t chip, bool first) noexcept;

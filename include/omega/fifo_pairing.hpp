@@ -25,8 +25,9 @@ class FifoStreamObserver {
   virtual ~FifoStreamObserver() = default;
   virtual void strobe(MonoNs low_ns, MonoNs high_ns) noexcept = 0;
   virtual void batch(const FifoBatch& batch) noexcept = 0;
-  /// A read of both chips ended: each chip's last drain ended at
-  /// `drained_ns`. The pairs made ready by the read are taken after this.
+  /// A read of both chips (or one turn of a read: FifoAcquisition) ended:
+  /// each chip's last drain ended at `drained_ns`. The pairs made ready so
+  /// far are taken after this.
   virtual void read_done(const std::array<MonoNs, 2>& drained_ns) noexcept = 0;
 };
 

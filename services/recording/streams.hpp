@@ -11,7 +11,7 @@
 //   S,low_ns,high_ns                           a strobe edge within [low, high]
 //   B,chip,restarted,counted_ns,frames_left,n  a drain; its n frames follow
 //   F,<7 counts>,<6 SI values>,temp_c,sat,fsync,stale   one frame
-//   R,drained_ns_1,drained_ns_2                a read ended: pairs are made
+//   R,drained_ns_1,drained_ns_2                a read (or a turn of one) ended: pairs are made
 #pragma once
 
 #include <array>
