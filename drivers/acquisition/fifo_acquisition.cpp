@@ -143,9 +143,7 @@ bool FifoAcquisition::drain_turn(std::size_t chip, bool first) noexcept {
   return d.frames_left > 0;
 }
 
-bool FifoAcquisition::read_turn() noexcept {
-  const bool first = !read_turns_started_;
-  read_turns_started_ = true;
+bool FifoAcquisition::read_turn(bool first) noexcept {
   for (std::size_t chip = 0; chip < 2; ++chip) {
     if (first || !caught_up_[chip]) caught_up_[chip] = !drain_turn(chip, first);
   }
@@ -168,13 +166,10 @@ AcquireResult FifoAcquisition::next(SamplePair& out) noexcept {
   }
   PairingNote note;
   while (!pairing_.next(out, note)) {
-    if (!reading_) {
-      if (!wait_for_read()) return AcquireResult::kStopped;
-      reading_ = true;
-      read_turns_started_ = false;
-    }
-    if (!read_turn()) continue;
-    reading_ = false;
+    // Both caught up: the last read is over, the next one begins.
+    const bool first = caught_up_[0] && caught_up_[1];
+    if (first && !wait_for_read()) return AcquireResult::kStopped;
+    if (!read_turn(first)) continue;
     if (last_frame_ns_ == 0) last_frame_ns_ = clock_.now();
     if (clock_.now() - last_frame_ns_ > config_.stall_timeout_ns) {
       bump(timeouts_);

@@ -110,9 +110,10 @@ class FifoAcquisition final : public PairSource {
   /// the first turn of a read after FIFO_COUNT, the others of the frames it
   /// counted. True when counted frames are left.
   bool drain_turn(std::size_t chip, bool first) noexcept;
-  /// One turn of each chip with counted frames left, and the pairs it
-  /// completed released. True when the read is over.
-  bool read_turn() noexcept;
+  /// One turn of each chip with counted frames left (the `first` of a
+  /// read: of both, after FIFO_COUNT), and the pairs it completed released.
+  /// True when the read is over.
+  bool read_turn(bool first) noexcept;
 
   Trigger& trigger_;
   std::array<Mpu9150*, 2> chips_;
@@ -124,9 +125,8 @@ class FifoAcquisition final : public PairSource {
   MonoNs next_read_ns_ = 0;
   MonoNs last_frame_ns_ = 0;
   std::array<MonoNs, 2> drained_ns_{};
-  std::array<bool, 2> caught_up_{};  ///< no frame the read counted is left
-  bool reading_ = false;             ///< a read's turns are under way
-  bool read_turns_started_ = false;
+  /// No frame the read counted is left; both: no read is under way.
+  std::array<bool, 2> caught_up_{true, true};
   std::array<bool, 2> started_{};
   bool streams_started_ = false;
 

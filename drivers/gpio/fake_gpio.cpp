@@ -117,7 +117,7 @@ GpioWaitResult FakePwmEdgeInput::wait(GpioEdgeEvent& out, MonoNs timeout_ns) noe
       clock_.sleep_until(std::min(until, t + kInterruptSliceNs));
     }
     if (next > limit) return GpioWaitResult::kTimeout;
-    arrive(std::max(next, clock_.now()));
+    arrive(clock_.now());
   }
   if (interrupted_.load(std::memory_order_acquire)) return GpioWaitResult::kInterrupted;
   out = queued_.front();

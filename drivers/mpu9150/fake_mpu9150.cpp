@@ -123,12 +123,13 @@ void FakeMpu9150::advance_to(MonoNs t) noexcept {
 
 void FakeMpu9150::take_sample(MonoNs t, std::uint64_t samples_after) noexcept {
   ++samples_taken_;
-  // The latch is sampled into the data, then follows the pin again (RM 4.3).
-  bool tag = fsync_latch_;
+  // The latch is sampled into the data, then follows the pin again (RM 4.3):
+  // driven by a PWM, it holds a rise since the last sample or the pin's
+  // level then.
+  const bool tag = fsync_wave_ ? fsync_wave_->level_at(last_sample_ns_) ||
+                                     fsync_wave_->rises_in(last_sample_ns_, t)
+                               : fsync_latch_;
   fsync_latch_ = fsync_pin_ && !ignoring_strobe_;
-  if (fsync_wave_) {
-    tag = fsync_wave_->level_at(last_sample_ns_) || fsync_wave_->rises_in(last_sample_ns_, t);
-  }
   last_sample_ns_ = t;
 
   // Only what a host can still read is computed: the newest sample of a

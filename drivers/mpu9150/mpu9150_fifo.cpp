@@ -42,15 +42,15 @@ FifoDrainCost fifo_drain_cost(std::size_t frame_bytes, std::size_t frames,
 
 FifoDrainCost fifo_read_cost(std::size_t frame_bytes, std::size_t frames, bool long_reads,
                              std::size_t turn_frames) noexcept {
+  // One FIFO_COUNT read, then each turn's data alone.
+  const FifoDrainCost count = fifo_drain_cost(frame_bytes, 0, long_reads);
+  FifoDrainCost total = count;
   const std::size_t turn = std::max<std::size_t>(1, turn_frames);
-  FifoDrainCost total = fifo_drain_cost(frame_bytes, std::min(turn, frames), long_reads);
-  for (std::size_t left = frames - std::min(turn, frames); left > 0;) {
+  for (std::size_t left = frames; left > 0;) {
     const std::size_t n = std::min(turn, left);
-    // Without the FIFO_COUNT read each further turn is its data alone.
-    const FifoDrainCost more = fifo_drain_cost(frame_bytes, n, long_reads);
-    const FifoDrainCost count = fifo_drain_cost(frame_bytes, 0, long_reads);
-    total.bits += more.bits - count.bits;
-    total.transfers += more.transfers - count.transfers;
+    const FifoDrainCost one = fifo_drain_cost(frame_bytes, n, long_reads);
+    total.bits += one.bits - count.bits;
+    total.transfers += one.transfers - count.transfers;
     left -= n;
   }
   return total;

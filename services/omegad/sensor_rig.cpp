@@ -67,18 +67,13 @@ PeriodicTiming periodic_timing(const RigPlan& plan) {
                         .dither_ns = plan.strobe_dither_ns};
 }
 
-std::size_t fifo_frames_per_read(double sample_rate_hz, MonoNs read_period_ns) {
-  return std::max<std::size_t>(
-      1, static_cast<std::size_t>(
-             std::ceil(sample_rate_hz * static_cast<double>(read_period_ns) * 1e-9)));
-}
-
 /// The share of the reader's time both chips' drains take at
 /// `sample_rate_hz`: the bus's, and each transfer's cost to the host.
 double fifo_bus_share(const Mpu9150Config& sensor, double sample_rate_hz, MonoNs read_period_ns,
                       const FakeBusTiming& wire, MonoNs overhead_ns, bool long_reads) {
   const std::size_t frame = plan_configuration(sensor).fifo_frame_bytes;
-  const std::size_t frames = fifo_frames_per_read(sample_rate_hz, read_period_ns);
+  const auto frames = static_cast<std::size_t>(
+      std::ceil(sample_rate_hz * static_cast<double>(read_period_ns) * 1e-9));
   const FifoDrainCost cost = fifo_read_cost(frame, frames, long_reads);
   const MonoNs drain = wire.bits_ns(static_cast<std::uint32_t>(cost.bits)) +
                        static_cast<MonoNs>(cost.transfers) * overhead_ns;
