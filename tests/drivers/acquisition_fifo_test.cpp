@@ -192,6 +192,24 @@ TEST(FifoAcquisitionOnFakeChips, AFiftyMillisecondStallLosesNoSample) {
   EXPECT_LT(rms(settled_skews_us(after, 0)), 20.0);
 }
 
+TEST(FifoAcquisitionOnFakeChips, AfterAStallTheChipsAreDrainedInTurnsSoNeitherOverflows) {
+  // SMBus blocks, a 58 ms stall: 63 frames wait in each FIFO of 73. Chip
+  // 0's whole backlog takes 20 ms to read, by which time chip 1's FIFO
+  // would have overflowed; in turns of 16 frames chip 1 is counted 5 ms
+  // after chip 0, and both are read down together.
+  FifoRig rig(0.0, 0.0, /*long_reads=*/false);
+  rig.run_until(kFifoStart + 2'000'000'000);
+  rig.clock.advance(58'000'000);
+  const std::vector<SamplePair> after = rig.run_until(kFifoStart + 3'000'000'000);
+  const FifoReaderCounters reader = rig.acquisition->reader_counters();
+  EXPECT_EQ(reader.overflows[0] + reader.overflows[1], 0u);
+  EXPECT_EQ(reader.restarts[0] + reader.restarts[1], 0u);
+  EXPECT_EQ(rig.acquisition->counters().missed_ticks, 0u);
+  for (const SamplePair& p : after) {
+    ASSERT_EQ(p.flags & (kPairAfterMissedTick | kPairSensorFault), 0u) << "seq " << p.seq;
+  }
+}
+
 TEST(FifoAcquisitionOnFakeChips, AStallLongerThanTheFifoIsFlaggedAndRecovered) {
   FifoRig rig(0.0, 3'000.0);
   rig.run_until(kFifoStart + 3'000'000'000);
