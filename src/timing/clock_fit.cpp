@@ -154,11 +154,19 @@ void ChipClock::add_strobe(double low_ns, double high_ns) noexcept {
 }
 
 bool ChipClock::add_tag(std::int64_t index, double rough_ns) noexcept {
+  // The edge fell within the period before the tagged sample: expect it half
+  // a period before the sample's time, which the fitted clock knows far
+  // better than the frame's rough time once it is established. Matched to
+  // the rough time itself, a tag one period after its edge lies as near the
+  // next strobe when strobes are two periods apart.
+  const bool fitted = established();
+  const double period = fitted ? fit_.slope : config_.nominal_period_ns;
+  const double expected_ns = (fitted ? time_ns(index) : rough_ns) - 0.5 * period;
   const std::array<double, 2>* best = nullptr;
   double best_distance = config_.match_window_ns;
   for (std::size_t i = 0; i < strobe_count_; ++i) {
     const std::array<double, 2>& edge = strobes_[i];
-    const double distance = std::abs(0.5 * (edge[0] + edge[1]) - rough_ns);
+    const double distance = std::abs(0.5 * (edge[0] + edge[1]) - expected_ns);
     if (distance < best_distance) {
       best = &edge;
       best_distance = distance;

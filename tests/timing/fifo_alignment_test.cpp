@@ -11,14 +11,14 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <random>
 #include <vector>
 
 namespace omega {
 namespace {
 
-constexpr double kAlignPeriodNs = 1e6;        // 1 kHz
-constexpr double kAlignStrobePeriodNs = 5e6;  // a strobe at every read
+constexpr double kAlignPeriodNs = 1e6;  // 1 kHz
 constexpr MonoNs kStrobeWidthNs = 200'000;
 constexpr MonoNs kReadPeriodNs = 5'000'000;
 constexpr MonoNs kStartNs = 1'000'000'000;
@@ -67,13 +67,19 @@ struct AlignmentRun {
   AlignmentStatus status;
 };
 
-/// Strobes (dithered over a sample period) and drains every 5 ms, for `seconds`. `each_drain` may
-/// change the chips between drains.
+/// The chips' nominal sample period, and the reads, each strobing FSYNC.
+struct Cadence {
+  double sample_period_ns = kAlignPeriodNs;
+  MonoNs read_period_ns = kReadPeriodNs;
+};
+
+/// Strobes (dithered over a sample period) and drains every read period, for `seconds`.
+/// `each_drain` may change the chips between drains.
 template <typename Hook>
 AlignmentRun align(std::array<StreamChip, 2> chips, double seconds, Hook each_drain,
-                   bool shared_clock = false) {
+                   bool shared_clock = false, Cadence cadence = {}) {
   AlignmentConfig config;
-  config.nominal_period_ns = kAlignPeriodNs;
+  config.nominal_period_ns = cadence.sample_period_ns;
   config.shared_clock = shared_clock;
   FifoAligner aligner(config);
   AlignmentRun result;
@@ -81,9 +87,9 @@ AlignmentRun align(std::array<StreamChip, 2> chips, double seconds, Hook each_dr
   double next_strobe = static_cast<double>(kStartNs) + 7.3e6;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> jitter(0.0, 300e3);
-  std::uniform_real_distribution<double> dither(0.0, kAlignPeriodNs);
+  std::uniform_real_distribution<double> dither(0.0, cadence.sample_period_ns);
   const auto end = static_cast<MonoNs>(kStartNs + seconds * 1e9);
-  for (MonoNs now = kStartNs; now < end; now += kReadPeriodNs) {
+  for (MonoNs now = kStartNs; now < end; now += cadence.read_period_ns) {
     while (next_strobe <= static_cast<double>(now)) {
       // The strobes are dithered over a sample period, so that their edges
       // fall at every phase of both chips' clocks; the edge is known to
@@ -91,7 +97,7 @@ AlignmentRun align(std::array<StreamChip, 2> chips, double seconds, Hook each_dr
       const double edge = next_strobe + dither(rng);
       edges.push_back(edge);
       aligner.add_strobe(static_cast<MonoNs>(edge) - 1'000, static_cast<MonoNs>(edge) + 1'000);
-      next_strobe += kAlignStrobePeriodNs;
+      next_strobe += static_cast<double>(cadence.read_period_ns);
     }
     each_drain(now, chips);
     const auto drain_at = static_cast<double>(now) + jitter(rng);  // the reader wakes late
@@ -164,6 +170,35 @@ TEST(FifoAlignment, ClocksTwoPercentApartPairWithinTwentyMicroseconds) {
   EXPECT_NEAR(r.status.period_ns[0], kAlignPeriodNs * 0.99, 10.0);
   EXPECT_GT(r.status.skew_estimate_ns, 0.0);
   EXPECT_LT(r.status.skew_estimate_ns, 50e3);
+}
+
+TEST(FifoAlignment, StrobesTwoSamplePeriodsApartAreEachMatchedToTheirOwnTag) {
+  // 200 Hz chips read, and strobed, every 10 ms with the strobes dithered
+  // over a sample period: one to three periods from one strobe to the next.
+  // A tag lies up to a period after its edge, so a tag matched to the
+  // strobe nearest its frame's rough time took the next strobe as often as
+  // its own, and no clock was ever established (omegad at 200 Hz on the
+  // kernel test's chips).
+  const Cadence slow{.sample_period_ns = 5e6, .read_period_ns = 10'000'000};
+  const AlignmentRun r = align(
+      {StreamChip{1'234'567.0, 5e6}, StreamChip{3'456'789.0, 5e6 / 1.005}}, 20.0,
+      [](MonoNs, std::array<StreamChip, 2>&) {}, false, slow);
+  ASSERT_TRUE(r.status.established[0] && r.status.established[1]);
+  // Before a clock is fitted a frame's rough time leaves a tag within a
+  // period of two strobes now and then; a fitted clock places it exactly.
+  EXPECT_LE(r.status.contradictions[0] + r.status.contradictions[1], 4u);
+  // A window of 256 tags spans 2.6 s; one tag matched to the wrong strobe
+  // tilts it by about 2e-3.
+  EXPECT_NEAR(r.status.clock_ratio, 1.0 / 1.005, 2e-4);
+  const SettledSkew s = settled_skew(r.pairs, kStartNs + 4'000'000'000);
+  ASSERT_GT(s.pairs, 3'000u);
+  EXPECT_EQ(s.unestablished, 0u);
+  // A tag matched to the wrong strobe would put a chip's clock a whole
+  // period (5 000 us) off.
+  EXPECT_LT(s.rms_ns, 100e3) << "RMS skew in ns";
+  std::printf("200 Hz, strobes every 10 ms: skew %.1f us RMS, contradictions %llu/%llu\n",
+              s.rms_ns / 1e3, static_cast<unsigned long long>(r.status.contradictions[0]),
+              static_cast<unsigned long long>(r.status.contradictions[1]));
 }
 
 TEST(FifoAlignment, EveryChipZeroSampleIsOnePairInOrder) {
