@@ -8,7 +8,7 @@ target_include_directories(omega_stub_chip PRIVATE ${PROJECT_SOURCE_DIR}/drivers
 target_link_libraries(omega_stub_chip PRIVATE omega_warnings omega_units omega::i2c)
 
 add_executable(omega_kernel_test i2c_kernel_test.cpp gpio_kernel_test.cpp mpu9150_kernel_test.cpp
-                                 omegad_kernel_test.cpp)
+                                 omegad_kernel_test.cpp fifo_kernel_test.cpp)
 target_include_directories(omega_kernel_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/services)
 target_link_libraries(omega_kernel_test PRIVATE omega_warnings omega_drivers omega_core
                       tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt

@@ -46,6 +46,18 @@ inline std::string gpio_chip() {
 inline std::string gpio_line_sysfs(unsigned offset) {
   return guest_setting("OMEGA_KT_GPIO_SYSFS") + "/sim_gpio" + std::to_string(offset);
 }
+/// The adapter of tests/kernel/module's two MPU-9150s with FIFOs, e.g. /dev/i2c-1.
+inline std::string fifo_bus() {
+  return guest_setting("OMEGA_KT_FIFO_BUS");
+}
+/// That module's GPIO chip, whose one line "FSYNC" reaches both chips' FSYNC pins.
+inline std::string fifo_gpio_chip() {
+  return guest_setting("OMEGA_KT_FIFO_GPIO_CHIP");
+}
+/// One of that module's parameters in sysfs (plain_i2c, transfers, ...).
+inline std::string fifo_module_parameter(const std::string& name) {
+  return "/sys/module/omega_mpu9150_sim/parameters/" + name;
+}
 inline constexpr unsigned kStrobeOffset = 0;
 inline constexpr unsigned kEdgeOffset = 1;
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the Linux backends' tests against a real kernel: boots Debian's own
 # kernel under QEMU (software emulation, no KVM needed) with i2c-stub and
-# gpio-sim, and runs BUILD_DIR/tests/kernel/omega_kernel_test inside it.
+# gpio-sim, and with tests/kernel/module's two MPU-9150s with FIFOs, and runs
+# BUILD_DIR/tests/kernel/omega_kernel_test inside it.
 #
 #   tests/kernel/run-kernel-test.sh [BUILD_DIR]      (default: build)
 #
@@ -86,6 +87,20 @@ if [ ! -f "$module_dir/gpio-sim.ko" ]; then
   make -s -C "/usr/src/linux-headers-$abi" M="$module_dir" modules
 fi
 
+# The two MPU-9150s with FIFOs (tests/kernel/module), built each run: it is
+# small, and its source is the project's. Its register addresses are the
+# driver's register map's, turned into C defines.
+chips_dir="$work/omega-mpu9150-sim"
+rm -rf "$chips_dir"
+mkdir -p "$chips_dir"
+cp "$src/tests/kernel/module/omega-mpu9150-sim.c" "$chips_dir/"
+perl -0777 -ne 'while (/^inline constexpr [\w:]+ (k\w+)\s*=\s*(0x[0-9A-Fa-f]+|\d+);/mg) { print "#define $1 $2\n" }' \
+  "$src/drivers/mpu9150/mpu9150_registers.hpp" > "$chips_dir/mpu9150_registers.h"
+grep -q kRegFifoRw "$chips_dir/mpu9150_registers.h" ||
+  { echo "kernel test: no register addresses taken from mpu9150_registers.hpp; adapt $0" >&2; exit 1; }
+echo 'obj-m += omega-mpu9150-sim.o' > "$chips_dir/Kbuild"
+make -s -C "/usr/src/linux-headers-$abi" M="$chips_dir" modules
+
 # The initramfs: static busybox, the modules in load order, init and its settings.
 initramfs="$work/initramfs"
 rm -rf "$initramfs"
@@ -106,6 +121,8 @@ while read -r ko; do
 done < "$work/modules.list"
 cp "$module_dir/gpio-sim.ko" "$initramfs/modules/"
 echo gpio-sim.ko >> "$initramfs/modules/order"
+cp "$chips_dir/omega-mpu9150-sim.ko" "$initramfs/modules/"
+echo omega-mpu9150-sim.ko >> "$initramfs/modules/order"
 rm -rf "$out"
 mkdir -p "$out"
 cat > "$initramfs/omega.env" <<ENV
