@@ -115,6 +115,18 @@ void plan_fifo(const Config& config, MonoNs overhead_ns, RigPlan& plan) {
         config.sensors.magnetometer ? ", or set sensors.magnetometer = false" : ""));
   }
   const double sample_period = 1e9 / rate;
+  // In gpio-out mode every read strobes FSYNC. Strobes less than a sample
+  // period apart (two read periods' dither) tag one sample, or two
+  // neighbours, for two strobes: no tag can then say which strobe it is.
+  if (config.trigger.mode == TriggerMode::kGpioOut && read_period < 2.0 * sample_period) {
+    throw RigError(fmt::format(
+        "sampling.read_period_ms = {:g} is under two sample periods ({:g} ms at "
+        "sensors.sample_rate_hz = {}): each read strobes FSYNC, and strobes closer than a "
+        "sample period tag the same samples, so no clock could be fitted from them; set "
+        "sampling.read_period_ms = {:g} or more, or raise sensors.sample_rate_hz",
+        config.sampling.read_period_ms, 2.0 * sample_period / 1e6, config.sensors.sample_rate_hz,
+        std::ceil(2.0 * sample_period / 1e6)));
+  }
   plan.timing.feasible = true;
   plan.timing.read_delay_ns = 0;
   plan.timing.strobe_width_ns =

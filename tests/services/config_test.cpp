@@ -2,6 +2,7 @@
 // refused, and each error naming file, line, key, the value and what is allowed.
 #include "omegad/config.hpp"
 #include "omegad/daemon.hpp"
+#include "omegad/sensor_rig.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -188,6 +189,33 @@ TEST(Config, PairRateAboveTheChipRateIsRefused) {
       parse_config("[sensors]\nsample_rate_hz = 500\n[sampling]\nrate_hz = 800\n", "p.toml"));
   EXPECT_THAT(error, HasSubstr("p.toml:4:11: sampling.rate_hz: 800 given; allowed: at most "
                                "sensors.sample_rate_hz = 500"));
+}
+
+TEST(Config, FifoReadsThatStrobeUnderTwoSamplePeriodsApartAreRefusedWithWhatWorks) {
+  // Each gpio-out read strobes FSYNC, dithered by up to a sample period:
+  // reads every sample period would put two strobes on one sample.
+  const ConfigResult result = parse_config(R"([sensors]
+source = "simulated"
+sample_rate_hz = 200
+[trigger]
+mode = "gpio-out"
+[sampling]
+mode = "fifo"
+rate_hz = 200
+read_period_ms = 5.0
+)",
+                                           "f.toml");
+  ASSERT_TRUE(result.config.has_value());
+  try {
+    (void)plan_rig(*result.config);
+    FAIL() << "reads every 5 ms of 200 Hz chips were planned";
+  } catch (const RigError& error) {
+    EXPECT_THAT(error.what(), testing::HasSubstr("sampling.read_period_ms = 5 is under two"));
+    EXPECT_THAT(error.what(), testing::HasSubstr("set sampling.read_period_ms = 10 or more"));
+  }
+  Config two_periods = *result.config;
+  two_periods.sampling.read_period_ms = 10.0;
+  EXPECT_NO_THROW((void)plan_rig(two_periods));
 }
 
 TEST(Config, ChoiceListsTheAllowedNames) {
