@@ -1,21 +1,17 @@
 // The FIFO path against a real kernel: the MPU-9150 driver's FIFO drains
 // over i2c-dev (one plain I2C_RDWR read, and the SMBus block fallback), the
-// FSYNC tag set through the GPIO character device, an overflow, and omegad
-// in FIFO mode aligning two chips whose clocks differ by 0.5 %. The chips
+// FSYNC tag set through the GPIO character device, an overflow (omegad in
+// FIFO mode is in omegad_kernel_test.cpp). The chips
 // are tests/kernel/module/omega-mpu9150-sim.c: they sample on kernel timers
 // into their FIFOs, so what is timed here is the kernel's, not a fake's.
 #include <gtest/gtest.h>
 
-#include <toml++/toml.h>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <nlohmann/json.hpp>
 #include <thread>
 #include <vector>
 
 #include "clock/clock.hpp"
-#include "daemon_process.hpp"
 #include "gpio/gpio_line.hpp"
 #include "i2c/linux_i2c_bus.hpp"
 #include "kernel_guest.hpp"
@@ -26,7 +22,6 @@ namespace omega {
 namespace {
 
 namespace reg = mpu9150;
-using json = nlohmann::json;
 using kernel_test::fifo_bus;
 using kernel_test::fifo_module_parameter;
 
@@ -93,6 +88,23 @@ void expect_a_body_at_rest(const std::vector<SensorRead>& frames) {
   }
 }
 
+/// Resets the chip's FIFO, waits, drains it: a fresh stream of the frames
+/// of the time passed, of a body at rest.
+Drained reset_wait_and_drain(Mpu9150& chip, MonotonicClock& clock, std::chrono::milliseconds wait) {
+  const MonoNs reset_from = clock.now();
+  EXPECT_EQ(chip.restart_fifo(), I2cStatus::kOk);
+  const MonoNs reset_to = clock.now();
+  std::this_thread::sleep_for(wait);
+  Drained d = drain(chip);
+  EXPECT_TRUE(d.drain.status == FifoDrainStatus::kRestarted ||
+              d.drain.status == FifoDrainStatus::kOk)
+      << to_string(d.drain.status);
+  EXPECT_GE(static_cast<double>(d.frames.size()), 0.5 * static_cast<double>(wait.count()));
+  expect_frames_of_the_time_passed(d, reset_from, reset_to);
+  expect_a_body_at_rest(d.frames);
+  return d;
+}
+
 TEST(KernelFifo, DrainsWholeFramesInOnePlainI2cRead) {
   offer_plain_i2c(true);
   LinuxI2cBus bus(fifo_bus());
@@ -101,18 +113,9 @@ TEST(KernelFifo, DrainsWholeFramesInOnePlainI2cRead) {
   Mpu9150 chip(bus, clock, fifo_config(false));
   const BringUpResult up = chip.bring_up();
   ASSERT_TRUE(up.ok()) << up.message;
-  const MonoNs reset_from = clock.now();
-  ASSERT_EQ(chip.restart_fifo(), I2cStatus::kOk);
-  const MonoNs reset_to = clock.now();
-  std::this_thread::sleep_for(std::chrono::milliseconds(40));
 
-  const Drained d = drain(chip);
-  ASSERT_TRUE(d.drain.status == FifoDrainStatus::kRestarted ||
-              d.drain.status == FifoDrainStatus::kOk)
-      << to_string(d.drain.status);
-  ASSERT_GE(d.frames.size(), 20u);
-  expect_frames_of_the_time_passed(d, reset_from, reset_to);
-  expect_a_body_at_rest(d.frames);
+  const Drained d = reset_wait_and_drain(chip, clock, std::chrono::milliseconds(40));
+  ASSERT_FALSE(d.frames.empty());
   // FIFO_COUNT, then every frame in one I2C_RDWR: two transfers.
   EXPECT_EQ(d.transfers, 2u);
   EXPECT_EQ(chip.counters().fifo_frames, d.frames.size());
@@ -139,18 +142,8 @@ TEST(KernelFifo, FallsBackToSmbusBlocksOfWholeFramesWhereTheAdapterHasNoPlainI2c
   MonotonicClock clock;
   Mpu9150 chip(bus, clock, fifo_config(true));
   ASSERT_TRUE(chip.bring_up().ok());
-  const MonoNs reset_from = clock.now();
-  ASSERT_EQ(chip.restart_fifo(), I2cStatus::kOk);
-  const MonoNs reset_to = clock.now();
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
 
-  const Drained d = drain(chip);
-  ASSERT_TRUE(d.drain.status == FifoDrainStatus::kRestarted ||
-              d.drain.status == FifoDrainStatus::kOk)
-      << to_string(d.drain.status);
-  ASSERT_GE(d.frames.size(), 10u);
-  expect_frames_of_the_time_passed(d, reset_from, reset_to);
-  expect_a_body_at_rest(d.frames);
+  const Drained d = reset_wait_and_drain(chip, clock, std::chrono::milliseconds(30));
   // FIFO_COUNT, then blocks of two 14-byte frames (28 of SMBus's 32 bytes).
   EXPECT_EQ(d.transfers, 1 + (d.frames.size() + 1) / 2);
   for (const SensorRead& f : d.frames) ASSERT_EQ(std::abs(f.raw.gyro[0]), 1);
@@ -218,93 +211,6 @@ TEST(KernelFifo, AFifoLeftUnreadOverflowsIsReportedAndStartsAgain) {
   ASSERT_GE(after.frames.size(), 5u);
   expect_frames_of_the_time_passed(after, full.drain.count_read_ns, full.drain.done_ns);
   expect_a_body_at_rest(after.frames);
-}
-
-/// config/omegad.toml, the file a Pi gets, in FIFO mode on the module's chips.
-std::string fifo_daemon_config() {
-  toml::table root = toml::parse_file(std::string(OMEGA_SOURCE_DIR) + "/config/omegad.toml");
-  auto set = [&root](const char* table, const char* key, auto value) {
-    root[table].as_table()->insert_or_assign(key, value);
-  };
-  set("sensors", "bus", fifo_bus());
-  // 200 pairs/s, read every 10 ms: what an emulated machine keeps up with.
-  set("sensors", "sample_rate_hz", 200);
-  set("trigger", "mode", "gpio-out");
-  set("trigger", "chip", kernel_test::fifo_gpio_chip());
-  set("trigger", "line", "FSYNC");
-  set("sampling", "mode", "fifo");
-  set("sampling", "rate_hz", 200);
-  set("sampling", "read_period_ms", 10.0);
-  set("output", "max_rate_hz", 200);
-  set("calibration", "file", "");
-  set("realtime", "sched_fifo", false);
-  set("realtime", "lock_memory", false);
-  root["realtime"].as_table()->erase("cpu");
-  std::ostringstream text;
-  text << root;
-  return text.str();
-}
-
-TEST(KernelOmegad, AlignsTwoFifosWhoseClocksDifferFromStrobesOnAGpioLine) {
-  offer_plain_i2c(true);
-  test::TempDir dir;
-  test::DaemonProcess daemon(dir, fifo_daemon_config());
-  ASSERT_TRUE(daemon.wait_ready(60000)) << daemon.log();
-  std::this_thread::sleep_for(std::chrono::seconds(6));
-
-  const std::string out = dir.file("status.json");
-  const test::ExitStatus ran = test::run_program(
-      {OMEGACTL_BINARY, "--socket", daemon.socket(), "status", "--json"}, out, dir.file("err"));
-  ASSERT_TRUE(ran.exited && ran.code == 0) << test::read_file(dir.file("err"));
-  const json status = json::parse(test::read_file(out), nullptr, false);
-  ASSERT_TRUE(status.is_object()) << daemon.log();
-  EXPECT_EQ(status["sampling"]["mode"], "fifo");
-  EXPECT_NEAR(status["sampling"]["measured_rate_hz"].get<double>(), 200.0, 10.0);
-  const json& a = status["acquisition"];
-  EXPECT_GE(a["pairs"].get<double>(), 800.0) << status.dump(2);
-  EXPECT_EQ(a["sensor_faults"], 0) << status.dump(2);
-  const json& fifo = status["fifo"];
-  EXPECT_TRUE(fifo["timing_established"].get<bool>()) << status.dump(2);
-  // Chip 2's kernel timer runs 0.5 % fast: its period is 1/1.005 of chip 1's.
-  EXPECT_NEAR(fifo["clock_ratio"].get<double>(), 1.0 / 1.005, 2e-4) << status.dump(2);
-  EXPECT_NEAR(fifo["chips"][0]["period_us"].get<double>(), 5000.0, 1.0) << status.dump(2);
-  // The strobes' times are the daemon's around its set calls; on an emulated
-  // machine those take tens of microseconds. A sample period (5 000 us) would
-  // be a fit gone wrong.
-  EXPECT_GT(fifo["skew_estimate_us"].get<double>(), 0.0);
-  EXPECT_LT(fifo["skew_estimate_us"].get<double>(), 500.0) << status.dump(2);
-  std::printf(
-      "omegad in FIFO mode on the kernel: clock ratio %.6f, period %.3f us, skew estimate "
-      "%.1f us, %s pairs\n",
-      fifo["clock_ratio"].get<double>(), fifo["chips"][0]["period_us"].get<double>(),
-      fifo["skew_estimate_us"].get<double>(), a["pairs"].dump().c_str());
-  for (const json& chip : fifo["chips"]) {
-    EXPECT_EQ(chip["overflows"], 0) << chip.dump();
-    EXPECT_EQ(chip["misaligned"], 0) << chip.dump();
-    EXPECT_GT(chip["frames"].get<double>(), 800.0) << chip.dump();
-  }
-  for (const json& sensor : status["sensors"]) {
-    EXPECT_EQ(sensor["healthy"], true) << sensor.dump();
-    EXPECT_EQ(sensor["bad_transfers"], 0) << sensor.dump();
-    EXPECT_EQ(sensor["bad_registers"], 0) << sensor.dump();
-  }
-
-  // The latest pair: aligned, at rest.
-  const std::string got = dir.file("get.json");
-  ASSERT_EQ(test::run_program({OMEGACTL_BINARY, "--socket", daemon.socket(), "get", "--json"}, got,
-                              dir.file("err"))
-                .code,
-            0);
-  const json omega = json::parse(test::read_file(got), nullptr, false);
-  ASSERT_TRUE(omega.is_object());
-  EXPECT_LT(std::abs(omega["omega"].get<double>()), 0.05) << omega.dump();
-  std::vector<std::string> flags;
-  for (const json& f : omega["flags"]) flags.push_back(f.get<std::string>());
-  EXPECT_NE(std::find(flags.begin(), flags.end(), "synced"), flags.end()) << omega.dump();
-  EXPECT_EQ(std::find(flags.begin(), flags.end(), "timing_unsettled"), flags.end()) << omega.dump();
-  EXPECT_EQ(std::find(flags.begin(), flags.end(), "fault"), flags.end()) << omega.dump();
-
-  EXPECT_EQ(daemon.terminate(20000).code, 0) << daemon.log();
 }
 
 }  // namespace
