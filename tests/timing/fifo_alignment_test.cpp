@@ -175,10 +175,9 @@ TEST(FifoAlignment, ClocksTwoPercentApartPairWithinTwentyMicroseconds) {
 TEST(FifoAlignment, StrobesTwoSamplePeriodsApartAreEachMatchedToTheirOwnTag) {
   // 200 Hz chips read, and strobed, every 10 ms with the strobes dithered
   // over a sample period: one to three periods from one strobe to the next.
-  // A tag lies up to a period after its edge, so a tag matched to the
-  // strobe nearest its frame's rough time took the next strobe as often as
-  // its own, and no clock was ever established (omegad at 200 Hz on the
-  // kernel test's chips).
+  // A tag lies up to a period after its edge: matched to the strobe nearest
+  // its frame's rough time, it takes the next strobe as often as its own and
+  // no clock is established (KernelOmegad's FIFO test runs this cadence).
   const Cadence slow{.sample_period_ns = 5e6, .read_period_ns = 10'000'000};
   const AlignmentRun r = align(
       {StreamChip{1'234'567.0, 5e6}, StreamChip{3'456'789.0, 5e6 / 1.005}}, 20.0,
