@@ -74,8 +74,10 @@ struct SharedSlopeFit {
 
 /// One chip's sample clock, kept from its FSYNC tags against the strobes:
 /// the time of every sample of its FIFO stream. Each tag is matched to the
-/// strobe nearest the frame's rough time (when it was drained, less the
-/// frames queued after it), then the last `window_tags` tags are fitted.
+/// strobe nearest half a period before the sample's time: the fitted time
+/// once the clock is established, before that the frame's rough time (when
+/// it was drained, less the frames queued after it). Then the last
+/// `window_tags` tags are fitted.
 /// A restarted stream (a FIFO reset) forgets its tags.
 class ChipClock {
  public:
