@@ -98,7 +98,7 @@ void read_sampling(const toml::table* t, SamplingConfig& c, Errors& e) {
   TableReader r(t, "sampling", e);
   r.named("mode", c.mode, kAcquisitionModeNames);
   r.integer("rate_hz", c.rate_hz, 1, 1000, " pairs per second");
-  r.number("read_period_ms", c.read_period_ms, 1.0, 50.0, " ms");
+  r.number("read_period_ms", c.read_period_ms, 1.0, kMaxReadPeriodMs, " ms");
 }
 
 void read_output(const toml::table* t, OutputConfig& c, Errors& e) {

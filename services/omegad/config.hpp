@@ -92,6 +92,8 @@ inline constexpr std::array<NamedValue<AcquisitionMode>, 2> kAcquisitionModeName
     {AcquisitionMode::kStrobe, "strobe"},
     {AcquisitionMode::kFifo, "fifo"},
 }};
+/// The longest FIFO read period: the FIFO's 72 ms at 1 kHz with the gyro, less room.
+inline constexpr double kMaxReadPeriodMs = 50.0;
 struct SamplingConfig {
   AcquisitionMode mode = AcquisitionMode::kStrobe;
   /// FIFO mode: how often both FIFOs are drained (and, with gpio-out, strobed).

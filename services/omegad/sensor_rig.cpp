@@ -115,17 +115,28 @@ void plan_fifo(const Config& config, MonoNs overhead_ns, RigPlan& plan) {
         config.sensors.magnetometer ? ", or set sensors.magnetometer = false" : ""));
   }
   const double sample_period = 1e9 / rate;
-  // In gpio-out mode every read strobes FSYNC. Strobes less than a sample
-  // period apart (two read periods' dither) tag one sample, or two
-  // neighbours, for two strobes: no tag can then say which strobe it is.
+  // In gpio-out mode every read strobes FSYNC, dithered by up to a sample
+  // period: reads under two periods apart can strobe less than a period
+  // apart, twice on one sample or on two neighbours, and no tag can then say
+  // which strobe it is.
   if (config.trigger.mode == TriggerMode::kGpioOut && read_period < 2.0 * sample_period) {
+    const double least_read_ms = std::ceil(2.0 * sample_period / 1e6);
+    const std::string fix =
+        least_read_ms <= kMaxReadPeriodMs
+            ? fmt::format(
+                  "set sampling.read_period_ms = {:g} or more, or raise "
+                  "sensors.sample_rate_hz",
+                  least_read_ms)
+            : fmt::format(
+                  "raise sensors.sample_rate_hz to {:g} or more (sampling.read_period_ms "
+                  "is at most {:g})",
+                  std::ceil(2e3 / kMaxReadPeriodMs), kMaxReadPeriodMs);
     throw RigError(fmt::format(
         "sampling.read_period_ms = {:g} is under two sample periods ({:g} ms at "
         "sensors.sample_rate_hz = {}): each read strobes FSYNC, and strobes closer than a "
-        "sample period tag the same samples, so no clock could be fitted from them; set "
-        "sampling.read_period_ms = {:g} or more, or raise sensors.sample_rate_hz",
+        "sample period tag the same samples, so no clock could be fitted from them; {}",
         config.sampling.read_period_ms, 2.0 * sample_period / 1e6, config.sensors.sample_rate_hz,
-        std::ceil(2.0 * sample_period / 1e6)));
+        fix));
   }
   plan.timing.feasible = true;
   plan.timing.read_delay_ns = 0;

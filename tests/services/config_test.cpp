@@ -216,6 +216,19 @@ read_period_ms = 5.0
   Config two_periods = *result.config;
   two_periods.sampling.read_period_ms = 10.0;
   EXPECT_NO_THROW((void)plan_rig(two_periods));
+
+  // 20 Hz chips would need 100 ms, past the longest read period: the fix is the rate.
+  Config slow_chips = *result.config;
+  slow_chips.sensors.sample_rate_hz = 20;
+  slow_chips.sampling.rate_hz = 20;
+  slow_chips.sampling.read_period_ms = kMaxReadPeriodMs;
+  try {
+    (void)plan_rig(slow_chips);
+    FAIL() << "reads every 50 ms of 20 Hz chips were planned";
+  } catch (const RigError& error) {
+    EXPECT_THAT(error.what(), testing::HasSubstr("raise sensors.sample_rate_hz to 40 or more "
+                                                 "(sampling.read_period_ms is at most 50)"));
+  }
 }
 
 TEST(Config, ChoiceListsTheAllowedNames) {
