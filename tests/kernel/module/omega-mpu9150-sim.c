@@ -11,14 +11,17 @@
  *  - two register files at 0x68 and 0x69 with their reset values, DEVICE_RESET
  *    and FIFO_RESET, and INT_STATUS cleared on read (RM 4.16, 4.27, 4.28);
  *  - each chip samples at 1 kHz (or 8 kHz with the DLPF off) / (1 +
- *    SMPLRT_DIV), its clock off by clock_ppm, into its 1 024-byte FIFO in
- *    register order, every sample at its own instant whenever the hrtimer
- *    or a transfer gets to it; a full FIFO drops its oldest bytes and sets
- *    FIFO_OFLOW_INT (RM 4.31);
+ *    SMPLRT_DIV) on the kernel's monotonic clock, off by clock_ppm, into
+ *    its 1 024-byte FIFO in register order. A chip's state is a function
+ *    of time: each transfer and each FSYNC edge first takes the samples
+ *    whose instants have passed, each at its instant, so what a read finds
+ *    is what the chip would hold then, with no timer to run late; a full
+ *    FIFO drops its oldest bytes and sets FIFO_OFLOW_INT (RM 4.31);
  *  - a GPIO chip of one output line, "FSYNC", wired to both chips' FSYNC
  *    pins: each sample latches whether the pin rose since the sample before
- *    or is high, into bit 0 of the register EXT_SYNC_SET names (RM 4.3), by
- *    the edges' kernel times, not by when the timer ran;
+ *    or is high, into bit 0 of the register EXT_SYNC_SET names (RM 4.3);
+ *    since each edge first takes the samples before it, every sample sees
+ *    the pin as it was at its instant;
  *  - every transfer takes its time on a bus_khz wire (9 bits a byte), as an
  *    adapter's driver sleeps on its interrupt;
  *  - plain_i2c (writable) says whether I2C_FUNCS offers I2C_FUNC_I2C, so
@@ -31,7 +34,6 @@
  */
 #include <linux/delay.h>
 #include <linux/gpio/driver.h>
-#include <linux/hrtimer.h>
 #include <linux/i2c.h>
 #include <linux/ktime.h>
 #include <linux/math64.h>
@@ -44,7 +46,6 @@
 
 #define SIM_NAME "omega-mpu9150-sim"
 #define SIM_CHIPS 2
-#define SIM_EDGES 64
 
 static int clock_ppm[SIM_CHIPS];
 static int clock_ppm_count;
@@ -72,23 +73,15 @@ struct sim_chip {
 	unsigned int fifo_head, fifo_size;
 	u8 fifo_last;		/* what an empty FIFO repeats (RM 4.31) */
 	u16 count_latch;	/* FIFO_COUNT as its high byte's read latched it */
-	u64 sample_ns;		/* the instant of the last sample */
-	u64 next_ns;		/* the instant of the next */
+	u64 next_ns;		/* the instant of the next sample */
 	u64 samples;
-	struct hrtimer timer;
-};
-
-struct sim_edge {
-	u64 ns;
-	bool level;
+	bool fsync_rose;	/* FSYNC rose since the last sample */
 };
 
 static struct sim {
-	spinlock_t lock;	/* everything below: timers, transfers, the line */
+	spinlock_t lock;	/* everything below: transfers and the line */
 	struct sim_chip chips[SIM_CHIPS];
-	struct sim_edge edges[SIM_EDGES];	/* the FSYNC line's last edges, a ring */
-	unsigned int edge_next;
-	bool level;
+	bool level;	/* FSYNC's */
 	struct platform_device *pdev;
 	struct i2c_adapter adapter;
 	struct gpio_chip gpio;
@@ -112,28 +105,6 @@ static u64 sample_period_ns(const struct sim_chip *c, int ppm)
 	const u64 nominal = base * (1 + (u64)c->regs[kRegSmplrtDiv]);
 
 	return div_u64(nominal * 1000000, (u32)(1000000 + ppm));
-}
-
-/* Whether the pin rose in (from, to] or is high at `to`: the latch (RM 4.3). */
-static bool fsync_latched(u64 from, u64 to)
-{
-	bool level = false, rose = false;
-	u64 latest = 0;
-	unsigned int i;
-
-	for (i = 0; i < SIM_EDGES; ++i) {
-		const struct sim_edge *e = &sim.edges[i];
-
-		if (e->ns == 0 || e->ns > to)
-			continue;
-		if (e->ns >= latest) {
-			latest = e->ns;
-			level = e->level;
-		}
-		if (e->level && e->ns > from)
-			rose = true;
-	}
-	return rose || level;
 }
 
 static u8 fsync_register(u8 ext_sync)
@@ -168,7 +139,7 @@ static void push_fifo(struct sim_chip *c, u8 first, unsigned int length, bool *d
 	}
 }
 
-static void take_sample(struct sim_chip *c, u64 at_ns)
+static void take_sample(struct sim_chip *c)
 {
 	const u8 afs = (c->regs[kRegAccelConfig] >> kFullScaleShift) & 3;
 	const s16 noise = (c->samples & 1) ? 1 : -1;
@@ -185,9 +156,8 @@ static void take_sample(struct sim_chip *c, u64 at_ns)
 	put_word(c, kRegGyroXoutH + 2, 0);
 	put_word(c, kRegGyroXoutH + 4, 0);
 	if (tag_reg != 0)
-		c->regs[tag_reg] = (c->regs[tag_reg] & 0xFE) |
-				   (fsync_latched(c->sample_ns, at_ns) ? 1 : 0);
-	c->sample_ns = at_ns;
+		c->regs[tag_reg] = (c->regs[tag_reg] & 0xFE) | ((sim.level || c->fsync_rose) ? 1 : 0);
+	c->fsync_rose = false;	/* the latch follows the pin again (RM 4.3) */
 	++c->samples;
 	if (c->regs[kRegIntEnable] & kIntDataRdy)
 		c->regs[kRegIntStatus] |= kIntDataRdy;
@@ -208,46 +178,34 @@ static void take_sample(struct sim_chip *c, u64 at_ns)
 		c->regs[kRegIntStatus] |= kIntFifoOflow;
 }
 
-/*
- * Takes every sample whose instant has come, each at its instant. A real
- * chip writes its FIFO at the sample instant; a timer on a busy (or
- * emulated) machine runs late, so each transfer catches up first, and what
- * a read finds is what the chip would hold at that moment.
- */
+/* Takes every sample whose instant has come, each at its instant. */
 static void catch_up(struct sim_chip *c, u64 now)
 {
 	const u64 period = sample_period_ns(c, clock_ppm[c - sim.chips]);
 
-	if (now > c->next_ns && now - c->next_ns > 4096 * period)
-		c->next_ns = now;	/* stopped for long: the FIFO is full either way */
+	/*
+	 * Untouched for long: the samples before the last 2 048 (more than a
+	 * FIFO holds, whatever the frame) only fall out of it; skip them,
+	 * keeping the clock's phase.
+	 */
+	if (now > c->next_ns && now - c->next_ns > 4096 * period) {
+		const u64 behind = div64_u64(now - c->next_ns, period);
+
+		c->next_ns += (behind - 2048) * period;
+	}
 	while (c->next_ns <= now) {
 		if (!(c->regs[kRegPwrMgmt1] & kPwrMgmt1Sleep))
-			take_sample(c, c->next_ns);
-		else
-			c->sample_ns = c->next_ns;
+			take_sample(c);
 		c->next_ns += period;
 	}
 }
 
-static void catch_up_all(void)
+static void catch_up_all(u64 now)
 {
-	const u64 now = ktime_get_ns();
 	unsigned int i;
 
 	for (i = 0; i < SIM_CHIPS; ++i)
 		catch_up(&sim.chips[i], now);
-}
-
-static enum hrtimer_restart on_sample_clock(struct hrtimer *timer)
-{
-	struct sim_chip *c = container_of(timer, struct sim_chip, timer);
-	unsigned long flags;
-
-	spin_lock_irqsave(&sim.lock, flags);
-	catch_up(c, ktime_get_ns());
-	hrtimer_set_expires(timer, ns_to_ktime(c->next_ns));
-	spin_unlock_irqrestore(&sim.lock, flags);
-	return HRTIMER_RESTART;
 }
 
 static bool is_writable(u8 reg)
@@ -327,7 +285,7 @@ static int sim_xfer(struct i2c_adapter *adapter, struct i2c_msg *msgs, int num)
 	u16 j;
 
 	spin_lock_irqsave(&sim.lock, flags);
-	catch_up_all();
+	catch_up_all(ktime_get_ns());
 	++transfers;
 	for (i = 0; i < num; ++i) {
 		struct i2c_msg *m = &msgs[i];
@@ -377,15 +335,16 @@ static const struct i2c_algorithm sim_algorithm = {
 static void set_fsync(bool level)
 {
 	unsigned long flags;
+	unsigned int i;
 
 	spin_lock_irqsave(&sim.lock, flags);
-	catch_up_all();	/* the samples before the edge see the old level */
-	if (level != sim.level) {
-		sim.edges[sim.edge_next].ns = ktime_get_ns();
-		sim.edges[sim.edge_next].level = level;
-		sim.edge_next = (sim.edge_next + 1) % SIM_EDGES;
-		sim.level = level;
+	/* The samples before the edge first: they saw the pin as it was. */
+	catch_up_all(ktime_get_ns());
+	if (level && !sim.level) {
+		for (i = 0; i < SIM_CHIPS; ++i)
+			sim.chips[i].fsync_rose = true;
 	}
+	sim.level = level;
 	spin_unlock_irqrestore(&sim.lock, flags);
 }
 
@@ -425,29 +384,20 @@ static void fsync_set(struct gpio_chip *gc, unsigned int offset, int value)
 
 static const char *const fsync_names[] = {"FSYNC"};
 
-static void start_sample_clock(struct sim_chip *c)
-{
-#if LINUX_VERSION_CODE >= KERNEL_VERSION(6, 13, 0)
-	hrtimer_setup(&c->timer, on_sample_clock, CLOCK_MONOTONIC, HRTIMER_MODE_ABS);
-#else
-	hrtimer_init(&c->timer, CLOCK_MONOTONIC, HRTIMER_MODE_ABS);
-	c->timer.function = on_sample_clock;
-#endif
-	c->next_ns = ktime_get_ns() + 1000000;
-	c->sample_ns = c->next_ns - 1000000;
-	hrtimer_start(&c->timer, ns_to_ktime(c->next_ns), HRTIMER_MODE_ABS);
-}
-
 static int __init sim_init(void)
 {
+	const u64 now = ktime_get_ns();
 	unsigned int i;
 	int err;
 
 	spin_lock_init(&sim.lock);
 	for (i = 0; i < SIM_CHIPS; ++i) {
+		struct sim_chip *c = &sim.chips[i];
+
 		if (clock_ppm[i] <= -100000 || clock_ppm[i] >= 100000)
 			return -EINVAL;
-		reset_chip(&sim.chips[i]);
+		reset_chip(c);
+		c->next_ns = now + sample_period_ns(c, clock_ppm[i]);
 	}
 	sim.pdev = platform_device_register_simple(SIM_NAME, PLATFORM_DEVID_NONE, NULL, 0);
 	if (IS_ERR(sim.pdev))
@@ -476,9 +426,6 @@ static int __init sim_init(void)
 	err = gpiochip_add_data(&sim.gpio, NULL);
 	if (err)
 		goto no_gpio;
-
-	for (i = 0; i < SIM_CHIPS; ++i)
-		start_sample_clock(&sim.chips[i]);
 	return 0;
 
 no_gpio:
@@ -490,10 +437,6 @@ no_adapter:
 
 static void __exit sim_exit(void)
 {
-	unsigned int i;
-
-	for (i = 0; i < SIM_CHIPS; ++i)
-		hrtimer_cancel(&sim.chips[i].timer);
 	gpiochip_remove(&sim.gpio);
 	i2c_del_adapter(&sim.adapter);
 	platform_device_unregister(sim.pdev);
