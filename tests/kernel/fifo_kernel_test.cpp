@@ -2,12 +2,13 @@
 // over i2c-dev (one plain I2C_RDWR read, and the SMBus block fallback), the
 // FSYNC tag set through the GPIO character device, an overflow (omegad in
 // FIFO mode is in omegad_kernel_test.cpp). The chips
-// are tests/kernel/module/omega-mpu9150-sim.c: they sample on kernel timers
-// into their FIFOs, so what is timed here is the kernel's, not a fake's.
+// are tests/kernel/module/omega-mpu9150-sim.c: they sample on the kernel's
+// monotonic clock into their FIFOs, so what is timed here is the kernel's,
+// not a fake's.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cmath>
+#include <fstream>
 #include <thread>
 #include <vector>
 
@@ -24,8 +25,6 @@ namespace {
 namespace reg = mpu9150;
 using kernel_test::fifo_bus;
 using kernel_test::fifo_module_parameter;
-
-constexpr MonoNs kMs = 1'000'000;
 
 /// Chip 1 of the module at 1 kHz: accelerometer and temperature (8-byte
 /// frames, the FSYNC tag in TEMP_OUT_L), or with the gyro (14 bytes).
@@ -70,8 +69,7 @@ Drained drain(Mpu9150& chip) {
 }
 
 /// Frames a chip at 1 kHz has put in its FIFO since it was reset, some time
-/// in [reset_from, reset_to], until the count was read: one a millisecond,
-/// each at its own instant, however late the kernel's timer ran.
+/// in [reset_from, reset_to], until the count was read: one a millisecond.
 void expect_frames_of_the_time_passed(const Drained& d, MonoNs reset_from, MonoNs reset_to) {
   const auto ms = [](MonoNs ns) { return static_cast<double>(ns) / 1e6; };
   EXPECT_LE(static_cast<double>(d.frames.size()),

@@ -41,7 +41,7 @@ std::string guest_config(Edits edits) {
 }
 
 /// On i2c-stub and the gpio-sim chip, strobe mode.
-std::string stub_config() {
+std::string strobe_mode_config() {
   return guest_config([](const auto& set) {
     set("sensors", "bus", kernel_test::i2c_bus());
     // 50 Hz chips and 25 Hz pairs: a strobe held for a 20 ms sample period,
@@ -56,7 +56,7 @@ std::string stub_config() {
 
 /// On omega-mpu9150-sim's chips with FIFOs and its FSYNC line, FIFO mode:
 /// 200 pairs/s read every 10 ms, what an emulated machine keeps up with.
-std::string fifo_config() {
+std::string fifo_mode_config() {
   return guest_config([](const auto& set) {
     set("sensors", "bus", kernel_test::fifo_bus());
     set("sensors", "sample_rate_hz", 200);
@@ -89,7 +89,7 @@ json omegactl_json(const TempDir& dir, const std::string& socket, const std::str
 TEST(KernelOmegad, ServesPairsStrobedOnAGpioLineAndReadOverI2cDev) {
   kernel_test::StubChip chips(kernel_test::gpio_line_sysfs(kernel_test::kStrobeOffset) + "/value");
   TempDir dir;
-  DaemonProcess daemon(dir, stub_config());
+  DaemonProcess daemon(dir, strobe_mode_config());
   ASSERT_TRUE(daemon.wait_ready(60000)) << daemon.log();
   std::this_thread::sleep_for(std::chrono::seconds(4));
 
@@ -148,7 +148,7 @@ TEST(KernelOmegad, ServesPairsStrobedOnAGpioLineAndReadOverI2cDev) {
 TEST(KernelOmegad, AlignsTwoFifosWhoseClocksDifferFromStrobesOnAGpioLine) {
   kernel_test::write_sysfs(kernel_test::fifo_module_parameter("plain_i2c"), "Y");
   TempDir dir;
-  DaemonProcess daemon(dir, fifo_config());
+  DaemonProcess daemon(dir, fifo_mode_config());
   ASSERT_TRUE(daemon.wait_ready(60000)) << daemon.log();
   std::this_thread::sleep_for(std::chrono::seconds(6));
 
